@@ -1,0 +1,63 @@
+//! design.json: written by `tsfmu design`, read by `tsfmu export` and by the controller FMU.
+
+use serde::{Deserialize, Serialize};
+
+/// Current format version of design.json.
+pub const FORMAT: u32 = 1;
+
+/// A dense matrix as a list of rows (readable JSON; rows must have equal length).
+pub type Rows = Vec<Vec<f64>>;
+
+/// Where a set of gains came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GainSource {
+    /// Computed by this design: G1, G2 by (32), K_i from the LMIs (55)-(58).
+    Designed,
+    /// Published with the model (the paper's (63)-(64)).
+    Published,
+}
+
+/// Everything the observer (31) + controller (34) needs at run time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerGains {
+    pub source: GainSource,
+    /// G1 (n_x x n_y), G2 (n_x x n_y) of (32).
+    pub g1: Rows,
+    pub g2: Rows,
+    /// K_i (n_u x n_x), one per rule, of (34).
+    pub k: Vec<Rows>,
+    /// alpha of (19).
+    pub alpha: f64,
+    /// P^21 (n_y x n_y) of (19)-(20).
+    pub p21: Rows,
+}
+
+/// The design file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DesignFile {
+    /// Must equal [`FORMAT`].
+    pub format: u32,
+    /// Name of the model the design was made for.
+    pub model: String,
+    /// Digest of the model file text; export refuses a design made for another model.
+    pub model_digest: String,
+    /// The gains the exported controller uses.
+    pub gains: ControllerGains,
+    /// The other gain sets (designed and/or published), for comparison runs.
+    #[serde(default)]
+    pub alternatives: Vec<ControllerGains>,
+    /// The design report: each condition with its margin, the paper readings used.
+    #[serde(default)]
+    pub report: serde_json::Value,
+}
+
+/// 64-bit FNV-1a digest as 16 hex digits: stable across platforms and Rust versions.
+pub fn digest(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}

@@ -1,0 +1,136 @@
+//! The validated TS model (2) with the plant (1) it approximates.
+//!
+//! Naming follows NOTES.md: `rules[i].a` is the rule matrix A_i of (2)/(61); the blocks
+//! A_j^11.. of T A_j T^-1 live in the design crate, never here.
+
+use crate::expr::Expr;
+use nalgebra::DMatrix;
+
+/// One rule i of (2): the local model (A_i, B_i) and its membership h_i(z).
+#[derive(Debug, Clone)]
+pub struct Rule {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    /// h_i(z), an expression in the premise variables.
+    pub membership: Expr,
+}
+
+/// Bounds of the Theorem as stated by the user: (22), ||xi|| <= k1 ||y||, ||psi + R xi|| <= k8 ||x||.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Bounds {
+    pub k1: f64,
+    pub k2: f64,
+    pub k3: f64,
+    pub k4: f64,
+    pub k5: f64,
+    pub k6: f64,
+    pub k7: f64,
+    pub k8: f64,
+    /// E_v^11 and E_v^21 of (30).
+    pub ev11: f64,
+    pub ev21: f64,
+}
+
+/// The linear dominant model (5): given in the file or the mean of the rules (62).
+#[derive(Debug, Clone)]
+pub enum Dominant {
+    MeanOfRules,
+    Given { a: DMatrix<f64>, b: DMatrix<f64> },
+}
+
+/// The controller LMI objective (55)-(58).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    Feasibility,
+    MinGain,
+    MaxMargin,
+}
+
+/// Design choices of the file's `[design]` table.
+#[derive(Debug, Clone)]
+pub struct DesignChoices {
+    pub dominant: Dominant,
+    /// A_j^s (n_y x n_y) of (18)-(20), Hurwitz.
+    pub a_s: DMatrix<f64>,
+    pub lambda: f64,
+    pub alpha: f64,
+    pub objective: Objective,
+}
+
+/// Gains published with a model (the paper's (63)-(64)), available as an explicit override.
+#[derive(Debug, Clone)]
+pub struct PublishedGains {
+    pub g1: Option<DMatrix<f64>>,
+    pub g2: Option<DMatrix<f64>>,
+    /// K_i, one n_u x n_x matrix per rule.
+    pub k: Vec<DMatrix<f64>>,
+}
+
+/// The nonlinear plant (1): x' = f(x, u) + R xi, y = C x, with named scalar parameters.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// f(x, u), n_x expressions in the state, input and parameter names.
+    pub f: Vec<Expr>,
+    /// xi (rows of R), expressions in the state, input and parameter names.
+    pub xi: Vec<Expr>,
+    /// Parameter names and default values (the example: c = 0.5 in xi = c x2).
+    pub parameters: Vec<(String, f64)>,
+    pub x0: Vec<f64>,
+}
+
+/// A box region of the state and input space, sampled for psi (3) and the bounds a posteriori.
+#[derive(Debug, Clone)]
+pub struct Region {
+    /// [lo, hi] per state.
+    pub x: Vec<[f64; 2]>,
+    /// [lo, hi] per input.
+    pub u: Vec<[f64; 2]>,
+    /// Grid points per axis.
+    pub points: usize,
+}
+
+/// A validated TS model: sizes agree, memberships are a partition of unity on the region, C has full row rank.
+#[derive(Debug, Clone)]
+pub struct TsModel {
+    pub name: String,
+    pub description: String,
+    /// Names of x, u, y (FMU variable names and expression variables).
+    pub state_names: Vec<String>,
+    pub input_names: Vec<String>,
+    pub output_names: Vec<String>,
+    /// Premise variables z: names, and expressions in the output names (z is measured).
+    pub premise_names: Vec<String>,
+    pub premise: Vec<Expr>,
+    pub rules: Vec<Rule>,
+    pub c: DMatrix<f64>,
+    pub r: DMatrix<f64>,
+    pub plant: Option<Plant>,
+    pub bounds: Bounds,
+    pub design: DesignChoices,
+    pub published: Option<PublishedGains>,
+    pub region: Option<Region>,
+    /// The file text this model was read from (shipped in the FMU resources, hashed into the GUID).
+    pub source: String,
+}
+
+impl TsModel {
+    pub fn nx(&self) -> usize {
+        self.c.ncols()
+    }
+    pub fn ny(&self) -> usize {
+        self.c.nrows()
+    }
+    pub fn nu(&self) -> usize {
+        self.rules[0].b.ncols()
+    }
+    pub fn s(&self) -> usize {
+        self.rules.len()
+    }
+
+    /// The paper's example (59)-(62), parsed from the embedded `examples/paper.toml`.
+    pub fn paper() -> TsModel {
+        crate::file::parse_model(crate::PAPER_EXAMPLE_TOML, "examples/paper.toml")
+            .expect("the embedded paper example is valid")
+    }
+}

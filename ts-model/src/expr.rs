@@ -1,14 +1,194 @@
 //! Expressions of model files ("(sin(z) + 1) / 2"), compiled once to a small stack program.
 //!
-//! Evaluation allocates nothing, so it can run inside an FMU's doStep.
-// TODO(expr helper): parser, compiler, evaluator, tests.
+//! Evaluation allocates nothing (the value stack is a fixed array on the call stack), so it can
+//! run inside an FMU's doStep. Parsing never panics: every input string either compiles or gives
+//! an [`ExprError`] with a column.
+//!
+//! Grammar (usual precedence; `^` is right-associative and binds tighter than unary minus, so
+//! `-x^2 = -(x^2)` and `2^-1 = 0.5`):
+//! ```text
+//! expr    := term (('+' | '-') term)*
+//! term    := unary (('*' | '/') unary)*
+//! unary   := ('-' | '+') unary | power
+//! power   := primary ('^' unary)?
+//! primary := number | name | name '(' expr (',' expr)* ')' | '(' expr ')'
+//! ```
 
 use std::fmt;
+
+/// Values the evaluation stack holds; expressions that need more are rejected at parse time.
+pub const STACK_SIZE: usize = 32;
+
+/// Parenthesis / unary nesting the parser accepts (guards its recursion).
+pub const MAX_NESTING: usize = 64;
+
+/// Built-in constants; a variable of the same name shadows them.
+pub const CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std::f64::consts::E)];
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Un {
+    Neg,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Ln,
+    Log10,
+    Sqrt,
+    Abs,
+    Sign,
+    Floor,
+    Ceil,
+}
+
+impl Un {
+    #[inline]
+    fn apply(self, x: f64) -> f64 {
+        match self {
+            Un::Neg => -x,
+            Un::Sin => x.sin(),
+            Un::Cos => x.cos(),
+            Un::Tan => x.tan(),
+            Un::Asin => x.asin(),
+            Un::Acos => x.acos(),
+            Un::Atan => x.atan(),
+            Un::Sinh => x.sinh(),
+            Un::Cosh => x.cosh(),
+            Un::Tanh => x.tanh(),
+            Un::Exp => x.exp(),
+            Un::Ln => x.ln(),
+            Un::Log10 => x.log10(),
+            Un::Sqrt => x.sqrt(),
+            Un::Abs => x.abs(),
+            // Mathematical sign: sign(0) = 0 (f64::signum gives 1 for +0).
+            Un::Sign => {
+                if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else {
+                    x
+                }
+            }
+            Un::Floor => x.floor(),
+            Un::Ceil => x.ceil(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Bin {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Atan2,
+    Min,
+    Max,
+}
+
+impl Bin {
+    #[inline]
+    fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Bin::Add => a + b,
+            Bin::Sub => a - b,
+            Bin::Mul => a * b,
+            Bin::Div => a / b,
+            Bin::Pow => a.powf(b),
+            Bin::Atan2 => a.atan2(b),
+            // NaN propagates (f64::min would drop it and hide a bad value from validation).
+            Bin::Min => {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.min(b)
+                }
+            }
+            Bin::Max => {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            }
+        }
+    }
+}
+
+/// Built-in function kinds; the kind fixes the accepted number of arguments.
+#[derive(Clone, Copy)]
+enum Func {
+    Un(Un),
+    Bin(Bin),
+    /// min / max: two or more arguments, folded pairwise.
+    Variadic(Bin),
+}
+
+const FUNCTIONS: &[(&str, Func)] = &[
+    ("sin", Func::Un(Un::Sin)),
+    ("cos", Func::Un(Un::Cos)),
+    ("tan", Func::Un(Un::Tan)),
+    ("asin", Func::Un(Un::Asin)),
+    ("acos", Func::Un(Un::Acos)),
+    ("atan", Func::Un(Un::Atan)),
+    ("atan2", Func::Bin(Bin::Atan2)),
+    ("sinh", Func::Un(Un::Sinh)),
+    ("cosh", Func::Un(Un::Cosh)),
+    ("tanh", Func::Un(Un::Tanh)),
+    ("exp", Func::Un(Un::Exp)),
+    ("ln", Func::Un(Un::Ln)),
+    ("log", Func::Un(Un::Ln)),
+    ("log10", Func::Un(Un::Log10)),
+    ("sqrt", Func::Un(Un::Sqrt)),
+    ("abs", Func::Un(Un::Abs)),
+    ("sign", Func::Un(Un::Sign)),
+    ("min", Func::Variadic(Bin::Min)),
+    ("max", Func::Variadic(Bin::Max)),
+    ("pow", Func::Bin(Bin::Pow)),
+    ("floor", Func::Un(Un::Floor)),
+    ("ceil", Func::Un(Un::Ceil)),
+];
+
+/// True if `name` is a built-in function or constant (model files must not use it as a name).
+pub fn is_reserved(name: &str) -> bool {
+    FUNCTIONS.iter().any(|(n, _)| *n == name) || CONSTANTS.iter().any(|(n, _)| *n == name)
+}
+
+/// True if `name` can be a variable name in an expression: `[A-Za-z_][A-Za-z0-9_]*`.
+pub fn is_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    match chars.next() {
+        Some(c) if c.is_ascii_alphabetic() || c == '_' => {}
+        _ => return false,
+    }
+    chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    Const(f64),
+    Var(usize),
+    Un(Un),
+    Bin(Bin),
+}
 
 /// A compiled expression over a fixed list of variable names.
 #[derive(Clone)]
 pub struct Expr {
     source: String,
+    ops: Vec<Op>,
+    names: Vec<String>,
+    /// Indices (into `names`) of the variables the expression reads, sorted, unique.
+    used: Vec<usize>,
+    depth: usize,
 }
 
 impl fmt::Debug for Expr {
@@ -22,6 +202,7 @@ impl fmt::Debug for Expr {
 #[error("{message} at column {column} in \"{source_text}\"")]
 pub struct ExprError {
     pub source_text: String,
+    /// 1-based character column.
     pub column: usize,
     pub message: String,
 }
@@ -29,17 +210,548 @@ pub struct ExprError {
 impl Expr {
     /// Compile `source`; `vars[k]` is the name of the k-th value passed to [`Expr::eval`].
     pub fn parse(source: &str, vars: &[&str]) -> Result<Expr, ExprError> {
-        let _ = vars;
-        Ok(Expr { source: source.to_string() })
+        let err = |column: usize, message: String| ExprError {
+            source_text: source.to_string(),
+            column,
+            message,
+        };
+        let tokens = lex(source).map_err(|(c, m)| err(c, m))?;
+        let mut p = Parser {
+            tokens: &tokens,
+            pos: 0,
+            vars,
+            ops: Vec::new(),
+            cols: Vec::new(),
+            nesting: 0,
+        };
+        p.expr().map_err(|(c, m)| err(c, m))?;
+        if let Some(t) = tokens.get(p.pos) {
+            let what = match t.tok {
+                Tok::RParen => "unmatched ')'".to_string(),
+                _ => format!(
+                    "unexpected {} after a complete expression",
+                    t.tok.describe()
+                ),
+            };
+            return Err(err(t.col, what));
+        }
+        let depth = stack_depth(&p.ops, &p.cols).map_err(|(c, m)| err(c, m))?;
+        let mut used: Vec<usize> = p
+            .ops
+            .iter()
+            .filter_map(|op| match op {
+                Op::Var(k) => Some(*k),
+                _ => None,
+            })
+            .collect();
+        used.sort_unstable();
+        used.dedup();
+        Ok(Expr {
+            source: source.to_string(),
+            ops: p.ops,
+            names: vars.iter().map(|s| s.to_string()).collect(),
+            used,
+            depth,
+        })
     }
 
     /// Evaluate with `values[k]` bound to the k-th variable name given at parse time.
+    ///
+    /// Allocation-free. A variable without a value (`values` too short) reads as NaN.
     pub fn eval(&self, values: &[f64]) -> f64 {
-        let _ = values;
-        todo!()
+        let mut stack = [0.0f64; STACK_SIZE];
+        let mut sp = 0usize;
+        // `stack_depth` proved at parse time that sp stays in 1..=STACK_SIZE and every
+        // operator finds its operands, so the indexing below cannot fail.
+        for op in &self.ops {
+            match *op {
+                Op::Const(c) => {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+                Op::Var(k) => {
+                    stack[sp] = values.get(k).copied().unwrap_or(f64::NAN);
+                    sp += 1;
+                }
+                Op::Un(f) => stack[sp - 1] = f.apply(stack[sp - 1]),
+                Op::Bin(f) => {
+                    sp -= 1;
+                    stack[sp - 1] = f.apply(stack[sp - 1], stack[sp]);
+                }
+            }
+        }
+        stack[0]
     }
 
     pub fn source(&self) -> &str {
         &self.source
+    }
+
+    /// The variable names given at parse time (the order of [`Expr::eval`]'s values).
+    pub fn variables(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Indices of the variables the expression actually reads (after constant folding), sorted.
+    pub fn used_indices(&self) -> &[usize] {
+        &self.used
+    }
+
+    /// Names of the variables the expression actually reads, in parse-time order.
+    pub fn variables_used(&self) -> Vec<&str> {
+        self.used.iter().map(|&k| self.names[k].as_str()).collect()
+    }
+
+    /// The value if the expression folded to a constant.
+    pub fn constant(&self) -> Option<f64> {
+        match self.ops.as_slice() {
+            [Op::Const(c)] => Some(*c),
+            _ => None,
+        }
+    }
+
+    /// Instructions in the compiled program (after folding).
+    pub fn program_len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Evaluation stack slots the program needs (at most [`STACK_SIZE`]).
+    pub fn stack_depth(&self) -> usize {
+        self.depth
+    }
+}
+
+// ---------------------------------------------------------------- lexer
+
+#[derive(Debug, Clone, PartialEq)]
+enum Tok {
+    Num(f64),
+    Ident(String),
+    Plus,
+    Minus,
+    Star,
+    Slash,
+    Caret,
+    LParen,
+    RParen,
+    Comma,
+}
+
+impl Tok {
+    fn describe(&self) -> String {
+        match self {
+            Tok::Num(x) => format!("number {x}"),
+            Tok::Ident(s) => format!("name '{s}'"),
+            Tok::Plus => "'+'".into(),
+            Tok::Minus => "'-'".into(),
+            Tok::Star => "'*'".into(),
+            Tok::Slash => "'/'".into(),
+            Tok::Caret => "'^'".into(),
+            Tok::LParen => "'('".into(),
+            Tok::RParen => "')'".into(),
+            Tok::Comma => "','".into(),
+        }
+    }
+}
+
+struct Token {
+    tok: Tok,
+    /// 1-based character column of the token's first character.
+    col: usize,
+    /// Column just after the token.
+    end: usize,
+}
+
+type PErr = (usize, String);
+
+fn lex(src: &str) -> Result<Vec<Token>, PErr> {
+    let chars: Vec<char> = src.chars().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        let col = i + 1;
+        if c.is_whitespace() {
+            i += 1;
+            continue;
+        }
+        let single = match c {
+            '+' => Some(Tok::Plus),
+            '-' => Some(Tok::Minus),
+            '*' => Some(Tok::Star),
+            '/' => Some(Tok::Slash),
+            '^' => Some(Tok::Caret),
+            '(' => Some(Tok::LParen),
+            ')' => Some(Tok::RParen),
+            ',' => Some(Tok::Comma),
+            _ => None,
+        };
+        if let Some(tok) = single {
+            out.push(Token {
+                tok,
+                col,
+                end: col + 1,
+            });
+            i += 1;
+        } else if c.is_ascii_digit() || c == '.' {
+            let start = i;
+            while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
+                i += 1;
+            }
+            // Exponent only if a digit follows ("2e" alone would be 2 times the constant e
+            // written without '*', which we do not accept either: report it as malformed).
+            if i < chars.len() && (chars[i] == 'e' || chars[i] == 'E') {
+                i += 1;
+                if i < chars.len() && (chars[i] == '+' || chars[i] == '-') {
+                    i += 1;
+                }
+                while i < chars.len() && chars[i].is_ascii_digit() {
+                    i += 1;
+                }
+            }
+            let text: String = chars[start..i].iter().collect();
+            let value: f64 = text
+                .parse()
+                .map_err(|_| (col, format!("malformed number '{text}'")))?;
+            if !value.is_finite() {
+                return Err((col, format!("number '{text}' is out of range")));
+            }
+            out.push(Token {
+                tok: Tok::Num(value),
+                col,
+                end: i + 1,
+            });
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            let start = i;
+            while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
+                i += 1;
+            }
+            out.push(Token {
+                tok: Tok::Ident(chars[start..i].iter().collect()),
+                col,
+                end: i + 1,
+            });
+        } else {
+            return Err((col, format!("unexpected character '{c}'")));
+        }
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------- parser + code generation
+
+struct Parser<'a> {
+    tokens: &'a [Token],
+    pos: usize,
+    vars: &'a [&'a str],
+    ops: Vec<Op>,
+    /// Source column per op (for the stack-depth error).
+    cols: Vec<usize>,
+    nesting: usize,
+}
+
+impl Parser<'_> {
+    fn peek(&self) -> Option<&Tok> {
+        self.tokens.get(self.pos).map(|t| &t.tok)
+    }
+
+    /// Column of the current token, or one past the end of the source.
+    fn col(&self) -> usize {
+        match self.tokens.get(self.pos) {
+            Some(t) => t.col,
+            None => self.tokens.last().map_or(1, |t| t.end),
+        }
+    }
+
+    fn enter(&mut self) -> Result<(), PErr> {
+        self.nesting += 1;
+        if self.nesting > MAX_NESTING {
+            return Err((
+                self.col(),
+                format!("expression nested deeper than {MAX_NESTING} levels"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn push(&mut self, op: Op, col: usize) {
+        self.ops.push(op);
+        self.cols.push(col);
+    }
+
+    /// Emit a unary operator, folding it into a constant operand.
+    fn emit_un(&mut self, f: Un, col: usize) {
+        if let Some(Op::Const(c)) = self.ops.last_mut() {
+            *c = f.apply(*c);
+        } else {
+            self.push(Op::Un(f), col);
+        }
+    }
+
+    /// Emit a binary operator, folding it when both operands are constants.
+    fn emit_bin(&mut self, f: Bin, col: usize) {
+        let n = self.ops.len();
+        if n >= 2 {
+            if let (Op::Const(a), Op::Const(b)) = (self.ops[n - 2], self.ops[n - 1]) {
+                self.ops.truncate(n - 1);
+                self.cols.truncate(n - 1);
+                self.ops[n - 2] = Op::Const(f.apply(a, b));
+                return;
+            }
+        }
+        self.push(Op::Bin(f), col);
+    }
+
+    fn expr(&mut self) -> Result<(), PErr> {
+        self.term()?;
+        loop {
+            let (f, col) = match self.peek() {
+                Some(Tok::Plus) => (Bin::Add, self.col()),
+                Some(Tok::Minus) => (Bin::Sub, self.col()),
+                _ => return Ok(()),
+            };
+            self.pos += 1;
+            self.term()?;
+            self.emit_bin(f, col);
+        }
+    }
+
+    fn term(&mut self) -> Result<(), PErr> {
+        self.unary()?;
+        loop {
+            let (f, col) = match self.peek() {
+                Some(Tok::Star) => (Bin::Mul, self.col()),
+                Some(Tok::Slash) => (Bin::Div, self.col()),
+                _ => return Ok(()),
+            };
+            self.pos += 1;
+            self.unary()?;
+            self.emit_bin(f, col);
+        }
+    }
+
+    fn unary(&mut self) -> Result<(), PErr> {
+        match self.peek() {
+            Some(Tok::Minus) | Some(Tok::Plus) => {
+                let neg = self.peek() == Some(&Tok::Minus);
+                let col = self.col();
+                self.pos += 1;
+                self.enter()?;
+                self.unary()?;
+                self.nesting -= 1;
+                if neg {
+                    self.emit_un(Un::Neg, col);
+                }
+                Ok(())
+            }
+            _ => self.power(),
+        }
+    }
+
+    fn power(&mut self) -> Result<(), PErr> {
+        self.primary()?;
+        if self.peek() == Some(&Tok::Caret) {
+            let col = self.col();
+            self.pos += 1;
+            self.enter()?;
+            self.unary()?; // right-associative: a^b^c = a^(b^c)
+            self.nesting -= 1;
+            self.emit_bin(Bin::Pow, col);
+        }
+        Ok(())
+    }
+
+    fn primary(&mut self) -> Result<(), PErr> {
+        let col = self.col();
+        let Some(tok) = self.peek().cloned() else {
+            return Err((
+                col,
+                "expected a number, name or '(' but the expression ended".into(),
+            ));
+        };
+        self.pos += 1;
+        match tok {
+            Tok::Num(x) => {
+                self.push(Op::Const(x), col);
+                Ok(())
+            }
+            Tok::LParen => {
+                self.enter()?;
+                self.expr()?;
+                self.nesting -= 1;
+                self.expect_close(col)
+            }
+            Tok::Ident(name) => {
+                if self.peek() == Some(&Tok::LParen) {
+                    self.call(&name, col)
+                } else {
+                    self.name(&name, col)
+                }
+            }
+            other => Err((
+                col,
+                format!(
+                    "expected a number, name or '(' but found {}",
+                    other.describe()
+                ),
+            )),
+        }
+    }
+
+    fn expect_close(&mut self, open_col: usize) -> Result<(), PErr> {
+        if self.peek() == Some(&Tok::RParen) {
+            self.pos += 1;
+            Ok(())
+        } else {
+            let found = match self.peek() {
+                Some(t) => format!("found {}", t.describe()),
+                None => "the expression ended".into(),
+            };
+            Err((
+                self.col(),
+                format!("expected ')' to close '(' at column {open_col}, {found}"),
+            ))
+        }
+    }
+
+    fn name(&mut self, name: &str, col: usize) -> Result<(), PErr> {
+        if let Some(k) = self.vars.iter().position(|v| *v == name) {
+            self.push(Op::Var(k), col);
+            return Ok(());
+        }
+        if let Some((_, v)) = CONSTANTS.iter().find(|(n, _)| *n == name) {
+            self.push(Op::Const(*v), col);
+            return Ok(());
+        }
+        if FUNCTIONS.iter().any(|(n, _)| *n == name) {
+            return Err((
+                col,
+                format!("function '{name}' needs arguments: {name}(...)"),
+            ));
+        }
+        let known = if self.vars.is_empty() {
+            "no variables are allowed here".to_string()
+        } else {
+            format!("known variables: {}", self.vars.join(", "))
+        };
+        Err((col, format!("unknown variable '{name}' ({known})")))
+    }
+
+    fn call(&mut self, name: &str, col: usize) -> Result<(), PErr> {
+        let Some(&(_, func)) = FUNCTIONS.iter().find(|(n, _)| *n == name) else {
+            let known: Vec<&str> = FUNCTIONS.iter().map(|(n, _)| *n).collect();
+            return Err((
+                col,
+                format!("unknown function '{name}' (known: {})", known.join(", ")),
+            ));
+        };
+        let open_col = self.col();
+        self.pos += 1; // '('
+        self.enter()?;
+        let mut nargs = 0usize;
+        if self.peek() != Some(&Tok::RParen) {
+            loop {
+                self.expr()?;
+                nargs += 1;
+                // min/max fold pairwise as the arguments arrive: stack use stays at two.
+                if let Func::Variadic(f) = func {
+                    if nargs >= 2 {
+                        self.emit_bin(f, col);
+                    }
+                }
+                if self.peek() == Some(&Tok::Comma) {
+                    self.pos += 1;
+                } else {
+                    break;
+                }
+            }
+        }
+        self.nesting -= 1;
+        self.expect_close(open_col)?;
+        let arity_err = |want: &str| {
+            let s = if nargs == 1 { "" } else { "s" };
+            Err((
+                col,
+                format!("{name} takes {want}, found {nargs} argument{s}"),
+            ))
+        };
+        match func {
+            Func::Un(f) if nargs == 1 => self.emit_un(f, col),
+            Func::Un(_) => return arity_err("1 argument"),
+            Func::Bin(f) if nargs == 2 => self.emit_bin(f, col),
+            Func::Bin(_) => return arity_err("2 arguments"),
+            Func::Variadic(_) if nargs >= 2 => {}
+            Func::Variadic(_) => return arity_err("2 or more arguments"),
+        }
+        Ok(())
+    }
+}
+
+/// Simulate the program's stack: check it is well formed and fits in [`STACK_SIZE`].
+fn stack_depth(ops: &[Op], cols: &[usize]) -> Result<usize, PErr> {
+    let mut sp = 0usize;
+    let mut max = 0usize;
+    for (k, op) in ops.iter().enumerate() {
+        let col = cols.get(k).copied().unwrap_or(1);
+        match op {
+            Op::Const(_) | Op::Var(_) => sp += 1,
+            Op::Un(_) if sp >= 1 => {}
+            Op::Bin(_) if sp >= 2 => sp -= 1,
+            // Unreachable for programs the parser emits; kept as an error, not a panic.
+            _ => return Err((col, "internal error: malformed program".into())),
+        }
+        if sp > STACK_SIZE {
+            return Err((
+                col,
+                format!(
+                    "expression needs more than {STACK_SIZE} evaluation stack slots; \
+                     split it or reduce right-nested parentheses"
+                ),
+            ));
+        }
+        max = max.max(sp);
+    }
+    if sp != 1 {
+        return Err((1, "internal error: malformed program".into()));
+    }
+    Ok(max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(src: &str, vars: &[&str], vals: &[f64]) -> f64 {
+        Expr::parse(src, vars).unwrap().eval(vals)
+    }
+
+    #[test]
+    fn folding_leaves_one_constant() {
+        let e = Expr::parse("2 * (3 + 4) ^ 2 - sin(0) + pi", &[]).unwrap();
+        assert_eq!(e.program_len(), 1);
+        assert_eq!(e.constant(), Some(98.0 + std::f64::consts::PI));
+    }
+
+    #[test]
+    fn folding_keeps_variable_parts() {
+        // (1+2) folds, x * 3 stays: Var, Const, Mul.
+        let e = Expr::parse("x * (1 + 2)", &["x"]).unwrap();
+        assert_eq!(e.program_len(), 3);
+        assert_eq!(e.eval(&[2.0]), 6.0);
+    }
+
+    #[test]
+    fn variadic_min_max_use_two_slots() {
+        let e = Expr::parse("max(a, b, c, a, b, c, a)", &["a", "b", "c"]).unwrap();
+        assert_eq!(e.stack_depth(), 2);
+        assert_eq!(e.eval(&[1.0, 5.0, 3.0]), 5.0);
+    }
+
+    #[test]
+    fn stack_depth_is_exact() {
+        // a + (b + (c + d)) pushes four values before the first add.
+        let e = Expr::parse("a + (b + (c + d))", &["a", "b", "c", "d"]).unwrap();
+        assert_eq!(e.stack_depth(), 4);
+        assert_eq!(ev("a - (b - c)", &["a", "b", "c"], &[1.0, 2.0, 3.0]), 2.0);
     }
 }

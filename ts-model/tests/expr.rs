@@ -1,0 +1,258 @@
+//! Expr: values against hand computation, precedence, associativity, errors, no panics.
+
+use std::f64::consts::{E, PI};
+use ts_model::expr::{Expr, ExprError, MAX_NESTING, STACK_SIZE};
+
+fn ev(src: &str, vars: &[&str], vals: &[f64]) -> f64 {
+    match Expr::parse(src, vars) {
+        Ok(e) => e.eval(vals),
+        Err(e) => panic!("{src}: {e}"),
+    }
+}
+
+fn c(src: &str) -> f64 {
+    ev(src, &[], &[])
+}
+
+fn err(src: &str, vars: &[&str]) -> ExprError {
+    match Expr::parse(src, vars) {
+        Ok(_) => panic!("{src} should not compile"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn numbers() {
+    assert_eq!(c("1"), 1.0);
+    assert_eq!(c("1.5"), 1.5);
+    assert_eq!(c("1e-3"), 0.001);
+    assert_eq!(c("2.5E+2"), 250.0);
+    assert_eq!(c(".25"), 0.25);
+    assert_eq!(c("  7  "), 7.0);
+}
+
+#[test]
+fn precedence() {
+    assert_eq!(c("1 + 2 * 3"), 7.0);
+    assert_eq!(c("(1 + 2) * 3"), 9.0);
+    assert_eq!(c("2 * 3 ^ 2"), 18.0);
+    assert_eq!(c("-2 ^ 2"), -4.0); // ^ binds tighter than unary minus
+    assert_eq!(c("(-2) ^ 2"), 4.0);
+    assert_eq!(c("2 ^ -1"), 0.5);
+    assert_eq!(c("1 - 2 * -3"), 7.0);
+    assert_eq!(c("8 / 2 * 4"), 16.0);
+    assert_eq!(c("--3"), 3.0);
+    assert_eq!(c("+3 - +1"), 2.0);
+}
+
+#[test]
+fn associativity() {
+    assert_eq!(c("10 - 4 - 3"), 3.0); // left
+    assert_eq!(c("64 / 4 / 2"), 8.0); // left
+    assert_eq!(c("2 ^ 3 ^ 2"), 512.0); // right: 2^9, not 8^2 = 64
+    assert_eq!(ev("a - b - c", &["a", "b", "c"], &[10.0, 4.0, 3.0]), 3.0);
+    assert_eq!(ev("a ^ b ^ c", &["a", "b", "c"], &[2.0, 3.0, 2.0]), 512.0);
+}
+
+#[test]
+fn constants_and_functions() {
+    assert_eq!(c("pi"), PI);
+    assert_eq!(c("e"), E);
+    let x = 0.7_f64;
+    let cases: &[(&str, f64)] = &[
+        ("sin(k)", x.sin()),
+        ("cos(k)", x.cos()),
+        ("tan(k)", x.tan()),
+        ("asin(k)", x.asin()),
+        ("acos(k)", x.acos()),
+        ("atan(k)", x.atan()),
+        ("atan2(k, -1)", x.atan2(-1.0)),
+        ("sinh(k)", x.sinh()),
+        ("cosh(k)", x.cosh()),
+        ("tanh(k)", x.tanh()),
+        ("exp(k)", x.exp()),
+        ("ln(k)", x.ln()),
+        ("log(k)", x.ln()),
+        ("log10(k)", x.log10()),
+        ("sqrt(k)", x.sqrt()),
+        ("abs(-k)", x),
+        ("sign(-k)", -1.0),
+        ("sign(k - k)", 0.0),
+        ("min(k, 0.2)", 0.2),
+        ("max(k, 0.2)", x),
+        ("min(3, k, 1)", x),
+        ("pow(k, 3)", x.powf(3.0)),
+        ("floor(k + 2)", 2.0),
+        ("ceil(k + 2)", 3.0),
+    ];
+    for (src, want) in cases {
+        let got = ev(src, &["k"], &[x]);
+        assert!(
+            (got - want).abs() <= 1e-15 * want.abs().max(1.0),
+            "{src}: {got} vs {want}"
+        );
+        // The same formula on a constant folds to the same value.
+        let folded = Expr::parse(&src.replace('k', "0.7"), &[]).unwrap();
+        assert_eq!(folded.constant(), Some(got), "{src} folded");
+    }
+}
+
+#[test]
+fn paper_memberships_and_plant() {
+    // (61): h1 = (sin z + 1)/2 at z = 1: (0.841470984807897 + 1)/2 computed by hand.
+    let h1 = ev("(sin(z) + 1) / 2", &["z"], &[1.0]);
+    assert!((h1 - 0.920_735_492_403_948_6).abs() < 1e-15);
+    // (59), second row at x1 = 1, x2 = 0, u = 2: 3/2 * 1 + 0 - 0 + 4 - 0 = 5.5.
+    let f2 = "(3 - sin(x2)) / 2 * x1 + 6 * x2 - 2 * sin(x2) * x2 + 2 * u - sin(x2) * u";
+    assert_eq!(ev(f2, &["x1", "x2", "u"], &[1.0, 0.0, 2.0]), 5.5);
+}
+
+#[test]
+fn nan_propagates_through_min_max() {
+    assert!(ev("min(x, 1)", &["x"], &[f64::NAN]).is_nan());
+    assert!(ev("max(1, x)", &["x"], &[f64::NAN]).is_nan());
+}
+
+#[test]
+fn variables_used_after_folding() {
+    let e = Expr::parse("c * x2 + 0 * 1", &["x1", "x2", "u", "c"]).unwrap();
+    assert_eq!(e.variables_used(), vec!["x2", "c"]);
+    assert_eq!(e.used_indices(), &[1, 3]);
+    assert_eq!(e.source(), "c * x2 + 0 * 1");
+}
+
+#[test]
+fn variable_shadows_constant() {
+    assert_eq!(ev("e + 1", &["e"], &[2.0]), 3.0);
+}
+
+#[test]
+fn missing_value_reads_as_nan() {
+    assert!(ev("x + y", &["x", "y"], &[1.0]).is_nan());
+}
+
+#[test]
+fn unknown_variable_names_it_and_lists_known() {
+    let e = err("x1 + q", &["x1", "x2"]);
+    assert_eq!(e.column, 6);
+    assert!(e.message.contains("'q'"), "{}", e.message);
+    assert!(e.message.contains("x1, x2"), "{}", e.message);
+    let e = err("y", &[]);
+    assert!(e.message.contains("no variables"), "{}", e.message);
+}
+
+#[test]
+fn arity_errors() {
+    let e = err("sin(1, 2)", &[]);
+    assert!(
+        e.message.contains("sin takes 1 argument, found 2"),
+        "{}",
+        e.message
+    );
+    assert_eq!(e.column, 1);
+    assert!(err("atan2(1)", &[])
+        .message
+        .contains("takes 2 arguments, found 1"));
+    assert!(err("pow()", &[]).message.contains("found 0"));
+    assert!(err("min(1)", &[]).message.contains("2 or more"));
+}
+
+#[test]
+fn syntax_errors_with_columns() {
+    let cases: &[(&str, usize, &str)] = &[
+        ("", 1, "ended"),
+        ("1 +", 4, "ended"),
+        ("(1 + 2", 7, "expected ')' to close '(' at column 1"),
+        ("1 + 2)", 6, "unmatched ')'"),
+        ("1 2", 3, "unexpected number"),
+        ("2 $ 3", 3, "unexpected character '$'"),
+        ("1.2.3", 1, "malformed number"),
+        ("1e", 1, "malformed number"),
+        ("1e999", 1, "out of range"),
+        ("foo(1)", 1, "unknown function 'foo'"),
+        ("sin", 1, "needs arguments"),
+        ("sin(1,)", 7, "found ')'"),
+        ("* 2", 1, "found '*'"),
+        ("é + 1", 1, "unexpected character 'é'"),
+    ];
+    for (src, col, msg) in cases {
+        let e = err(src, &[]);
+        assert!(e.message.contains(msg), "{src:?}: {}", e.message);
+        assert_eq!(e.column, *col, "{src:?}: {}", e.message);
+        assert_eq!(e.source_text, *src);
+    }
+}
+
+#[test]
+fn display_has_column_and_source() {
+    let e = err("1 + ?", &[]);
+    assert_eq!(
+        e.to_string(),
+        "unexpected character '?' at column 5 in \"1 + ?\""
+    );
+}
+
+#[test]
+fn nesting_limit() {
+    let ok = format!("{}1{}", "(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
+    assert_eq!(c(&ok), 1.0);
+    let deep = format!(
+        "{}1{}",
+        "(".repeat(MAX_NESTING + 1),
+        ")".repeat(MAX_NESTING + 1)
+    );
+    assert!(err(&deep, &[]).message.contains("nested deeper"));
+    // Very deep input must fail cleanly, not overflow the parser's stack.
+    let huge = "(".repeat(100_000);
+    assert!(err(&huge, &[]).message.contains("nested deeper"));
+    assert!(err(&"-".repeat(100_000), &[])
+        .message
+        .contains("nested deeper"));
+}
+
+#[test]
+fn stack_limit() {
+    // x + (x + (x + ...)): n right-nested sums need n + 1 slots.
+    let nest = |n: usize| format!("{}x{}", "x + (".repeat(n), ")".repeat(n));
+    let fits = Expr::parse(&nest(STACK_SIZE - 1), &["x"]).unwrap();
+    assert_eq!(fits.stack_depth(), STACK_SIZE);
+    assert_eq!(fits.eval(&[1.0]), STACK_SIZE as f64);
+    let e = err(&nest(STACK_SIZE), &["x"]);
+    assert!(e.message.contains("evaluation stack"), "{}", e.message);
+    // A long flat sum needs two slots however long it is.
+    let flat = vec!["x"; 10_000].join(" + ");
+    let e = Expr::parse(&flat, &["x"]).unwrap();
+    assert_eq!(e.stack_depth(), 2);
+    assert_eq!(e.eval(&[1.0]), 10_000.0);
+}
+
+/// Deterministic random strings over the expression alphabet: parse must return, never panic,
+/// and whatever compiles must evaluate.
+#[test]
+fn random_strings_never_panic() {
+    let pieces = [
+        "x", "y", "1", "2.5", "1e3", "e", "pi", "+", "-", "*", "/", "^", "(", ")", ",", " ", "sin",
+        "atan2", "min", "max", "sqrt", ".", "1e", "é", "$", "q", "(", ")",
+    ];
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut compiled = 0;
+    for _ in 0..20_000 {
+        let len = (next() % 16) as usize;
+        let src: String = (0..len)
+            .map(|_| pieces[(next() % pieces.len() as u64) as usize])
+            .collect();
+        if let Ok(e) = Expr::parse(&src, &["x", "y"]) {
+            compiled += 1;
+            let _ = e.eval(&[0.3, -1.2]);
+            assert!(e.stack_depth() <= STACK_SIZE);
+        }
+    }
+    // The generator must exercise the success path too, not only errors.
+    assert!(compiled > 100, "only {compiled} strings compiled");
+}

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs what tsfmu needs on a fresh Debian bookworm machine, and only what is missing:
+# apt packages (BLAS/LAPACK for clarabel's SDP, libclang for fmi-sys' bindgen, a font for the plots)
+# and the Python venv (.venv) with fmpy and the other test tools pinned in tests/requirements.txt.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+apt_packages=(libopenblas-dev libgfortran-12-dev libclang-dev fonts-dejavu-core)
+missing=()
+for p in "${apt_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing apt packages: ${missing[*]}"
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+python=${PYTHON:-python3}
+req=tests/requirements.txt
+stamp=.venv/.requirements.sha
+want=$(sha256sum "$req" | cut -d' ' -f1)
+if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  echo "setup: creating the Python venv .venv from $req"
+  [ -x .venv/bin/python ] || "$python" -m venv .venv
+  .venv/bin/python -m pip install -q --upgrade pip
+  .venv/bin/python -m pip install -q -r "$req"
+  echo "$want" > "$stamp"
+fi

@@ -1,2 +1,79 @@
 //! Runtime of the paper's loop: observer (31) with injection (19), controller (34), plant (1).
-// TODO(runtime helper).
+//!
+//! Everything called per communication step ([`ObserverController::control`],
+//! [`ObserverController::step`], [`Plant::step`]) works on preallocated buffers: no heap
+//! allocation, no panic on numeric input (non-finite values are reported as [`StepError`] and
+//! leave the caller's state untouched). Matrices are plain row-major `f64` slices.
+
+pub mod closed_loop;
+mod linalg;
+pub mod observer;
+pub mod plant;
+
+pub use observer::{Injection, ObserverController, ObserverParams, ParamError};
+pub use plant::{Plant, PlantError};
+
+/// Why a step (or a control evaluation) was refused; the caller's state is left unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error("{quantity}[{index}] is not finite ({value})")]
+    NonFinite {
+        quantity: &'static str,
+        index: usize,
+        value: f64,
+    },
+    #[error("{quantity} has length {got}, expected {expected}")]
+    Size {
+        quantity: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error("communication step h = {0} must be finite and >= 0")]
+    BadStep(f64),
+    #[error("{quantity} reached norm {norm:e} during the step (limit {limit:e}): diverging")]
+    Diverged {
+        quantity: &'static str,
+        norm: f64,
+        limit: f64,
+    },
+}
+
+/// First non-finite entry of `v`, as an error naming `quantity`.
+pub(crate) fn check_finite(quantity: &'static str, v: &[f64]) -> Result<(), StepError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(StepError::NonFinite {
+            quantity,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+pub(crate) fn check_len(
+    quantity: &'static str,
+    v: &[f64],
+    expected: usize,
+) -> Result<(), StepError> {
+    if v.len() == expected {
+        Ok(())
+    } else {
+        Err(StepError::Size {
+            quantity,
+            expected,
+            got: v.len(),
+        })
+    }
+}
+
+/// Number of sub-steps of at most `dt` that cover `h` exactly (h/n each); a slack of 1e-9
+/// sub-steps keeps h = 10 dt from becoming 11 sub-steps through rounding.
+pub(crate) fn substeps(h: f64, dt: f64) -> usize {
+    let n = (h / dt - 1e-9).ceil();
+    if n < 1.0 {
+        1
+    } else {
+        // Callers validated h and dt; the cap only guards absurd ratios from looping forever.
+        n.min(1e9) as usize
+    }
+}

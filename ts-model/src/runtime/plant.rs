@@ -1,0 +1,322 @@
+//! The nonlinear plant (1): x' = f(x, u) + R xi(x, u), y = C x, integrated by classic RK4.
+//!
+//! Accuracy: RK4 with fixed sub-steps dt is 4th order, the global error over a fixed horizon
+//! scales as dt^4 (measured in tests/runtime_plant.rs: halving dt divides the error by ~16; for
+//! the paper's closed loop at dt = 1e-4 it is ~1e-13, far below every other error in the loop).
+//! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
+
+use super::linalg::{mat_vec_add, norm};
+use super::{check_finite, check_len, substeps, StepError};
+use crate::expr::Expr;
+use crate::TsModel;
+
+/// Default RK4 sub-step.
+pub const DEFAULT_DT: f64 = 1e-4;
+
+/// A plant that cannot be built or a parameter that cannot be set.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    #[error("model {0} has no [plant] section")]
+    NoPlant(String),
+    #[error("model {model}: {what}")]
+    Shape { model: String, what: String },
+    #[error("unknown plant parameter {name:?} (parameters: {known})")]
+    UnknownParameter { name: String, known: String },
+    #[error("plant parameter {name} = {value} is not finite")]
+    NonFiniteParameter { name: String, value: f64 },
+    #[error("RK4 sub-step dt = {0} must be finite and > 0")]
+    BadDt(f64),
+}
+
+/// Plant (1) of a [`TsModel`], with preallocated RK4 stages.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    nx: usize,
+    nu: usize,
+    ny: usize,
+    rhs: Rhs,
+    /// C (n_y x n_x), row-major.
+    c: Vec<f64>,
+    param_names: Vec<String>,
+    x0: Vec<f64>,
+    dt: f64,
+    /// A step whose state reaches this norm is refused as diverging.
+    pub max_norm: f64,
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    xt: Vec<f64>,
+    xw: Vec<f64>,
+}
+
+/// The right-hand side of (1), separate from the RK4 stages so both can be borrowed at once.
+#[derive(Debug, Clone)]
+struct Rhs {
+    f: Vec<Expr>,
+    xi: Vec<Expr>,
+    /// R (n_x x n_xi), row-major.
+    r: Vec<f64>,
+    /// Expression variables in the model file's order: states, inputs, parameters.
+    vars: Vec<f64>,
+    xiv: Vec<f64>,
+}
+
+impl Rhs {
+    /// dx = f(x, u) + R xi(x, u); `vars[n_x..n_x + n_u]` already holds u.
+    fn eval(&mut self, x: &[f64], dx: &mut [f64]) {
+        let nx = x.len();
+        self.vars[..nx].copy_from_slice(x);
+        for (d, f) in dx.iter_mut().zip(&self.f) {
+            *d = f.eval(&self.vars);
+        }
+        for (v, xi) in self.xiv.iter_mut().zip(&self.xi) {
+            *v = xi.eval(&self.vars);
+        }
+        mat_vec_add(&self.r, nx, self.xiv.len(), &self.xiv, dx);
+    }
+}
+
+impl Plant {
+    /// The plant of `model` with its default parameters and [`DEFAULT_DT`].
+    pub fn new(model: &TsModel) -> Result<Plant, PlantError> {
+        let p = model
+            .plant
+            .as_ref()
+            .ok_or_else(|| PlantError::NoPlant(model.name.clone()))?;
+        let (nx, nu, ny) = (model.nx(), model.nu(), model.ny());
+        let shape = |what: String| PlantError::Shape {
+            model: model.name.clone(),
+            what,
+        };
+        if p.f.len() != nx {
+            return Err(shape(format!(
+                "plant.f has {} expressions for {nx} states",
+                p.f.len()
+            )));
+        }
+        if model.r.nrows() != nx || model.r.ncols() != p.xi.len() {
+            return Err(shape(format!(
+                "R is {} x {} but the plant has {nx} states and {} xi expressions",
+                model.r.nrows(),
+                model.r.ncols(),
+                p.xi.len()
+            )));
+        }
+        if p.x0.len() != nx {
+            return Err(shape(format!(
+                "plant.x0 has {} values for {nx} states",
+                p.x0.len()
+            )));
+        }
+        let nxi = p.xi.len();
+        // Re-compiled against our own variable layout, so the runtime does not depend on the
+        // order the model file's parser chose.
+        let names: Vec<&str> = model
+            .state_names
+            .iter()
+            .chain(&model.input_names)
+            .chain(p.parameters.iter().map(|(n, _)| n))
+            .map(String::as_str)
+            .collect();
+        let compile = |what: &str, i: usize, e: &Expr| {
+            Expr::parse(e.source(), &names)
+                .map_err(|err| shape(format!("plant.{what}[{i}]: {err}")))
+        };
+        let f =
+            p.f.iter()
+                .enumerate()
+                .map(|(i, e)| compile("f", i, e))
+                .collect::<Result<Vec<_>, _>>()?;
+        let xi =
+            p.xi.iter()
+                .enumerate()
+                .map(|(i, e)| compile("xi", i, e))
+                .collect::<Result<Vec<_>, _>>()?;
+        let r = (0..nx)
+            .flat_map(|i| (0..nxi).map(move |j| (i, j)))
+            .map(|ij| model.r[ij])
+            .collect();
+        let c = (0..ny)
+            .flat_map(|i| (0..nx).map(move |j| (i, j)))
+            .map(|ij| model.c[ij])
+            .collect();
+        let mut vars = vec![0.0; nx + nu];
+        vars.extend(p.parameters.iter().map(|(_, v)| *v));
+        Ok(Plant {
+            nx,
+            nu,
+            ny,
+            rhs: Rhs {
+                f,
+                xi,
+                r,
+                vars,
+                xiv: vec![0.0; nxi],
+            },
+            c,
+            param_names: p.parameters.iter().map(|(n, _)| n.clone()).collect(),
+            x0: p.x0.clone(),
+            dt: DEFAULT_DT,
+            max_norm: 1e10,
+            k1: vec![0.0; nx],
+            k2: vec![0.0; nx],
+            k3: vec![0.0; nx],
+            k4: vec![0.0; nx],
+            xt: vec![0.0; nx],
+            xw: vec![0.0; nx],
+        })
+    }
+
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+    pub fn ny(&self) -> usize {
+        self.ny
+    }
+
+    /// The initial state of the model file.
+    pub fn x0(&self) -> &[f64] {
+        &self.x0
+    }
+
+    pub fn parameter_names(&self) -> &[String] {
+        &self.param_names
+    }
+
+    /// Current parameter values, in the order of [`Plant::parameter_names`].
+    pub fn parameters(&self) -> &[f64] {
+        &self.rhs.vars[self.nx + self.nu..]
+    }
+
+    pub fn parameter(&self, name: &str) -> Option<f64> {
+        self.param_names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.parameters()[i])
+    }
+
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+        let i = self
+            .param_names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| PlantError::UnknownParameter {
+                name: name.to_string(),
+                known: self.param_names.join(", "),
+            })?;
+        self.set_parameter_index(i, value)
+    }
+
+    /// Allocation-free on success (for an FMU's fmi2SetReal). Panics if `i` is out of range.
+    pub fn set_parameter_index(&mut self, i: usize, value: f64) -> Result<(), PlantError> {
+        if !value.is_finite() {
+            return Err(PlantError::NonFiniteParameter {
+                name: self.param_names[i].clone(),
+                value,
+            });
+        }
+        let off = self.nx + self.nu;
+        self.rhs.vars[off + i] = value;
+        Ok(())
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), PlantError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(PlantError::BadDt(dt));
+        }
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// y = C x.
+    pub fn output(&self, x: &[f64], y: &mut [f64]) -> Result<(), StepError> {
+        check_len("x", x, self.nx)?;
+        check_len("y", y, self.ny)?;
+        y.fill(0.0);
+        mat_vec_add(&self.c, self.ny, self.nx, x, y);
+        Ok(())
+    }
+
+    /// The right-hand side of (1) at (x, u), e.g. for the FMU's derivative outputs.
+    pub fn derivative(&mut self, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<(), StepError> {
+        check_len("x", x, self.nx)?;
+        check_len("u", u, self.nu)?;
+        check_len("dx", dx, self.nx)?;
+        check_finite("x", x)?;
+        check_finite("u", u)?;
+        self.rhs.vars[self.nx..self.nx + self.nu].copy_from_slice(u);
+        self.rhs.eval(x, &mut self.k1);
+        check_finite("dx (plant right-hand side)", &self.k1)?;
+        dx.copy_from_slice(&self.k1);
+        Ok(())
+    }
+
+    /// Integrate (1) over `h` with `u` held, by ceil(h/dt) RK4 sub-steps of equal length.
+    /// On error `x` keeps its value.
+    pub fn step(&mut self, x: &mut [f64], u: &[f64], h: f64) -> Result<(), StepError> {
+        check_len("x", x, self.nx)?;
+        check_len("u", u, self.nu)?;
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(StepError::BadStep(h));
+        }
+        check_finite("x", x)?;
+        check_finite("u", u)?;
+        if h == 0.0 {
+            return Ok(());
+        }
+        let nx = self.nx;
+        self.rhs.vars[nx..nx + self.nu].copy_from_slice(u);
+        self.xw.copy_from_slice(x);
+        let n = substeps(h, self.dt);
+        let dt = h / n as f64;
+        let (k1, k2, k3, k4, xt, xw) = (
+            &mut self.k1,
+            &mut self.k2,
+            &mut self.k3,
+            &mut self.k4,
+            &mut self.xt,
+            &mut self.xw,
+        );
+        for _ in 0..n {
+            self.rhs.eval(xw, k1);
+            for i in 0..nx {
+                xt[i] = xw[i] + 0.5 * dt * k1[i];
+            }
+            self.rhs.eval(xt, k2);
+            for i in 0..nx {
+                xt[i] = xw[i] + 0.5 * dt * k2[i];
+            }
+            self.rhs.eval(xt, k3);
+            for i in 0..nx {
+                xt[i] = xw[i] + dt * k3[i];
+            }
+            self.rhs.eval(xt, k4);
+            for i in 0..nx {
+                xw[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            // Stop once non-finite: the remaining sub-steps cannot recover.
+            if !xw.iter().all(|v| v.is_finite()) {
+                break;
+            }
+        }
+        check_finite("x (after the step)", xw)?;
+        let nrm = norm(xw);
+        if nrm > self.max_norm {
+            return Err(StepError::Diverged {
+                quantity: "x",
+                norm: nrm,
+                limit: self.max_norm,
+            });
+        }
+        x.copy_from_slice(xw);
+        Ok(())
+    }
+}

@@ -1,7 +1,20 @@
 //! The TOML model file and its validation into a [`TsModel`].
-// TODO(file helper): format, validation, errors naming file and field.
+//!
+//! Format: see `examples/paper.toml`. Every table rejects unknown keys; matrices are lists of
+//! rows; sizes follow from the name lists (n_x = states, n_u = inputs, n_y = outputs). Fields in
+//! errors use 0-based indices: `rules[1].A` is the second rule.
+
+mod assemble;
+mod checks;
+mod convert;
+mod locate;
+mod raw;
+
+pub use assemble::{MAX_GRID, MAX_POINTS};
+pub use checks::{DEFAULT_Y_BOX, MEMBERSHIP_TOL};
 
 use crate::TsModel;
+use std::path::Path;
 
 /// A model file that cannot be used, with the field and what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -14,6 +27,46 @@ pub struct ModelError {
 
 /// Parse and validate a model file's text; `file` names it in errors.
 pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
-    let _ = text;
-    Err(ModelError { file: file.into(), field: String::new(), message: "not implemented".into() })
+    let wrap = |b: convert::Bad| ModelError {
+        file: file.into(),
+        field: b.field,
+        message: b.message,
+    };
+    let raw: raw::RawModel = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
+    let model = assemble::assemble(raw, text).map_err(wrap)?;
+    checks::check(&model).map_err(wrap)?;
+    Ok(model)
+}
+
+/// Read and validate a model file.
+pub fn load_model(path: &Path) -> Result<TsModel, ModelError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+        file: file.clone(),
+        field: "file".into(),
+        message: e.to_string(),
+    })?;
+    parse_model(&text, &file)
+}
+
+/// TOML syntax and serde errors (unknown or missing fields, wrong types), keeping the position.
+fn toml_error(e: &toml::de::Error, text: &str, file: &str) -> ModelError {
+    let msg = e.message().trim().to_string();
+    let missing = msg
+        .strip_prefix("missing field `")
+        .and_then(|m| m.split('`').next())
+        .map(str::to_string);
+    let field = locate::field_at(text, e.span(), missing.as_deref());
+    let message = match e.span() {
+        Some(span) => {
+            let (line, col) = locate::line_col(text, span.start);
+            format!("{msg} (line {line}, column {col})")
+        }
+        None => msg,
+    };
+    ModelError {
+        file: file.into(),
+        field,
+        message,
+    }
 }

@@ -4,12 +4,14 @@
 //! - [`expr`]: expressions in model files, compiled once, evaluated without allocation.
 //! - [`model`]: the validated TS model (2): rules (A_i, B_i), C, R, memberships h_i(z), plant f(x, u).
 //! - [`design_file`]: the design.json written by `tsfmu design` and read by the export and the FMUs.
+//! - [`psi`]: the model error psi (3) of the TS model against the plant, on the region grid.
 //! - [`runtime`]: observer (31) with injection (19), controller (34), plant integration.
 
 pub mod design_file;
 pub mod expr;
 pub mod file;
 pub mod model;
+pub mod psi;
 pub mod runtime;
 
 pub use model::TsModel;

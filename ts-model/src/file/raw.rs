@@ -1,0 +1,122 @@
+//! The model file as serde reads it. Matrices stay `toml::Value` so that their errors can name
+//! the entry (ragged rows, non-numbers, NaN) and the expected size.
+
+use crate::model::Objective;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Value;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawModel {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub states: Vec<String>,
+    pub inputs: Vec<String>,
+    pub outputs: Vec<String>,
+    #[serde(rename = "C")]
+    pub c: Value,
+    #[serde(rename = "R")]
+    pub r: Value,
+    /// Optional: a model whose memberships are constants needs no premise variables.
+    #[serde(default)]
+    pub premise: RawPremise,
+    pub rules: Vec<RawRule>,
+    pub plant: Option<RawPlant>,
+    pub bounds: RawBounds,
+    pub design: RawDesign,
+    pub published: Option<RawPublished>,
+    pub region: Option<RawRegion>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPremise {
+    pub names: Vec<String>,
+    pub expressions: Vec<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRule {
+    #[serde(rename = "A")]
+    pub a: Value,
+    #[serde(rename = "B")]
+    pub b: Value,
+    pub membership: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPlant {
+    pub f: Vec<String>,
+    #[serde(default)]
+    pub xi: Vec<String>,
+    /// Sorted by name: this is the order of the parameters after states and inputs.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, f64>,
+    pub x0: Vec<f64>,
+}
+
+/// Mirror of [`crate::model::Bounds`] that rejects unknown keys.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBounds {
+    pub k1: f64,
+    pub k2: f64,
+    pub k3: f64,
+    pub k4: f64,
+    pub k5: f64,
+    pub k6: f64,
+    pub k7: f64,
+    pub k8: f64,
+    pub ev11: f64,
+    pub ev21: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDesign {
+    /// "mean" (62) or a table { A, B }.
+    #[serde(default = "mean")]
+    pub dominant: Value,
+    #[serde(rename = "As")]
+    pub a_s: Value,
+    pub lambda: f64,
+    pub alpha: f64,
+    #[serde(default = "min_gain")]
+    pub objective: Objective,
+}
+
+fn mean() -> Value {
+    Value::String("mean".into())
+}
+
+fn min_gain() -> Objective {
+    Objective::MinGain
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPublished {
+    #[serde(rename = "G1")]
+    pub g1: Option<Value>,
+    #[serde(rename = "G2")]
+    pub g2: Option<Value>,
+    #[serde(rename = "K")]
+    pub k: Value,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRegion {
+    pub x: Value,
+    pub u: Value,
+    #[serde(default = "default_points")]
+    pub points: i64,
+}
+
+fn default_points() -> i64 {
+    21
+}

@@ -1,1 +1,26 @@
-//! TODO
+//! FMI 2.0 variable tables and the modelDescription.xml rendered from them.
+//!
+//! A model describes its variables once as a `Vec<ScalarVariable>`; the same table drives the
+//! fmi2-export layer (value arrays, settable checks) and [`render`] (the XML), and
+//! [`model_guid`] derives the GUID both sides agree on.
+
+mod guid;
+mod info;
+mod names;
+mod render;
+mod structure;
+mod validate;
+mod variable;
+
+pub use guid::{guid, hash128, model_guid, GUID_PLACEHOLDER};
+pub use info::{
+    BaseUnit, CoSimulationCapabilities, DefaultExperiment, LogCategory, ModelInfo,
+    NamingConvention, Unit, LOG_CATEGORIES,
+};
+pub use render::{escape_attr, format_f64, render};
+pub use structure::{is_initial_unknown, ModelStructure, Unknown};
+pub use validate::{validate, validate_variables, Problem, ValidationErrors};
+pub use variable::{
+    legal_pair, matrix_name, matrix_names, vector_name, BaseType, Causality, Initial, IntegerAttrs,
+    Kind, RealAttrs, ScalarVariable, Start, Variability,
+};

@@ -1,0 +1,189 @@
+//! Everything in modelDescription.xml that is not a variable.
+
+/// The log categories the fmi2-export layer honours in `fmi2SetDebugLogging` (FMI 2.0 spec 2.4.5
+/// standard names). `ModelInfo::new` declares exactly these.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Events and informational messages (debug logging)",
+    ),
+    (
+        "logStatusWarning",
+        "Messages of calls returning fmi2Warning",
+    ),
+    (
+        "logStatusDiscard",
+        "Messages of calls returning fmi2Discard",
+    ),
+    (
+        "logStatusError",
+        "Messages of calls returning fmi2Error (always logged)",
+    ),
+    (
+        "logStatusFatal",
+        "Messages of calls returning fmi2Fatal (always logged)",
+    ),
+    ("logAll", "All of the above"),
+];
+
+/// One `<Category>` of `<LogCategories>`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LogCategory {
+    pub name: String,
+    pub description: Option<String>,
+}
+
+/// SI base-unit exponents, factor and offset of a `<BaseUnit>` (value_SI = factor * value + offset).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaseUnit {
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub a: i32,
+    pub k: i32,
+    pub mol: i32,
+    pub cd: i32,
+    pub rad: i32,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+impl Default for BaseUnit {
+    fn default() -> Self {
+        BaseUnit {
+            kg: 0,
+            m: 0,
+            s: 0,
+            a: 0,
+            k: 0,
+            mol: 0,
+            cd: 0,
+            rad: 0,
+            factor: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+/// One `<Unit>` of `<UnitDefinitions>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unit {
+    pub name: String,
+    pub base: Option<BaseUnit>,
+}
+
+impl Unit {
+    pub fn new(name: impl Into<String>) -> Self {
+        Unit {
+            name: name.into(),
+            base: None,
+        }
+    }
+    pub fn with_base(mut self, base: BaseUnit) -> Self {
+        self.base = Some(base);
+        self
+    }
+}
+
+/// `<DefaultExperiment>`; all attributes optional.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub step_size: Option<f64>,
+}
+
+impl DefaultExperiment {
+    pub fn is_empty(&self) -> bool {
+        self.start_time.is_none()
+            && self.stop_time.is_none()
+            && self.tolerance.is_none()
+            && self.step_size.is_none()
+    }
+}
+
+/// `variableNamingConvention`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NamingConvention {
+    Flat,
+    Structured,
+}
+
+/// Capability flags of `<CoSimulation>`. The defaults are what the fmi2-export layer implements.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CoSimulationCapabilities {
+    pub needs_execution_tool: bool,
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    pub can_run_asynchronuously: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_not_use_memory_management_functions: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
+}
+
+impl Default for CoSimulationCapabilities {
+    fn default() -> Self {
+        CoSimulationCapabilities {
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            // The layer allocates with Rust's allocator, never with the host's callbacks.
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        }
+    }
+}
+
+/// The model-level attributes and sections of modelDescription.xml.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    pub model_name: String,
+    /// Name of the binary (binaries/<platform>/<id>.so) and of the `<CoSimulation>` element.
+    pub model_identifier: String,
+    /// Rendered as the `guid` attribute; see [`crate::model_guid`] to derive it.
+    pub guid: String,
+    pub description: Option<String>,
+    pub author: Option<String>,
+    pub version: Option<String>,
+    pub generation_tool: Option<String>,
+    pub naming: NamingConvention,
+    pub default_experiment: DefaultExperiment,
+    pub log_categories: Vec<LogCategory>,
+    pub units: Vec<Unit>,
+    pub co_simulation: CoSimulationCapabilities,
+}
+
+impl ModelInfo {
+    /// Structured naming, the standard log categories, the layer's capabilities, no GUID yet.
+    pub fn new(model_name: impl Into<String>, model_identifier: impl Into<String>) -> Self {
+        ModelInfo {
+            model_name: model_name.into(),
+            model_identifier: model_identifier.into(),
+            guid: String::new(),
+            description: None,
+            author: None,
+            version: None,
+            generation_tool: None,
+            naming: NamingConvention::Structured,
+            default_experiment: DefaultExperiment::default(),
+            log_categories: LOG_CATEGORIES
+                .iter()
+                .map(|(n, d)| LogCategory {
+                    name: n.to_string(),
+                    description: Some(d.to_string()),
+                })
+                .collect(),
+            units: Vec::new(),
+            co_simulation: CoSimulationCapabilities::default(),
+        }
+    }
+}

@@ -1,0 +1,371 @@
+//! Controller: the LMIs (55)-(58) in `H = H' > 0, S_1..S_s, mu = 1/eps > 0`, `K_l = S_l H^-1`.
+//!
+//! Reading (NOTES.md): `F_il = [[Gamma_il, B_i S_l, H k8], [*, X, 0], [*, *, -mu I]]` with
+//! `Gamma_il = (A_i H - B_i S_l) + (*) + mu I` ((53): no stray `B_z K_z H`) and the (2,2) block
+//! `X = -lambda H T' - lambda T H + lambda I` (Property 2 with `A = lambda T H`, `B = lambda I`).
+//! (55): `2/(s-1) F_ii + F_il + F_li <= -delta I` for all ordered (i, l); for s = 1, `F_11 <= -delta I`.
+
+use crate::linalg::{max_real_eig, norm2};
+use crate::lmi::{Affine, Sdp, SdpStatus};
+use crate::recheck::{self, Check};
+use nalgebra::DMatrix;
+use serde::Serialize;
+use ts_model::model::Objective;
+
+/// The (2,2) block of (53)-(58).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Block22 {
+    /// NOTES.md: `-lambda H T' - lambda T H + lambda I`.
+    #[default]
+    Corrected,
+    /// As printed: `-lambda H T' + lambda T H + lambda I`. Only its symmetric part `lambda I`
+    /// enters a quadratic form, so it is infeasible for any data (kept to show that).
+    Printed,
+}
+
+/// The data of (55)-(58).
+#[derive(Debug, Clone)]
+pub struct ControllerProblem {
+    /// (A_i, B_i) of the rules.
+    pub rules: Vec<(DMatrix<f64>, DMatrix<f64>)>,
+    pub t: DMatrix<f64>,
+    pub lambda: f64,
+    pub k8: f64,
+    pub delta: f64,
+    pub block22: Block22,
+}
+
+/// Synthesise gains with an objective, or verify given ones.
+#[derive(Debug, Clone)]
+pub enum Mode {
+    Synthesize(Objective),
+    /// Find H, mu certifying these K_l (S_l = K_l H).
+    Verify(Vec<DMatrix<f64>>),
+}
+
+/// Outcome of (55)-(58).
+#[derive(Debug, Clone)]
+pub struct ControllerResult {
+    /// "synthesize <objective>" or "verify".
+    pub mode: String,
+    pub objective: Option<Objective>,
+    pub lambda: f64,
+    pub k8: f64,
+    pub delta: f64,
+    pub block22: Block22,
+    pub status: SdpStatus,
+    pub solver_status: String,
+    pub iterations: u32,
+    pub h: Option<DMatrix<f64>>,
+    pub mu: Option<f64>,
+    pub k: Vec<DMatrix<f64>>,
+    pub gain_norms: Vec<f64>,
+    /// Re-check of every (55) instance and H > 0, mu > 0 with K_l as returned.
+    pub checks: Vec<Check>,
+    pub notes: Vec<String>,
+    pub passed: bool,
+}
+
+fn block22_value(h: &DMatrix<f64>, t: &DMatrix<f64>, lambda: f64, which: Block22) -> DMatrix<f64> {
+    let n = h.nrows();
+    let i = DMatrix::<f64>::identity(n, n);
+    let ht = h * t.transpose();
+    match which {
+        Block22::Corrected => -(&ht * lambda) - ht.transpose() * lambda + i * lambda,
+        // Symmetric part of -lambda H T' + lambda T H + lambda I.
+        Block22::Printed => i * lambda,
+    }
+}
+
+/// `F_il` of (56)/(58), assembled with nalgebra.
+pub fn f_il(
+    p: &ControllerProblem,
+    i: usize,
+    l: usize,
+    h: &DMatrix<f64>,
+    s: &[DMatrix<f64>],
+    mu: f64,
+) -> DMatrix<f64> {
+    let n = h.nrows();
+    let (a, b) = &p.rules[i];
+    let eye = DMatrix::<f64>::identity(n, n);
+    let g = a * h - b * &s[l];
+    let gamma = &g + g.transpose() + &eye * mu;
+    recheck::sym_blocks(
+        &[
+            vec![Some(gamma), Some(b * &s[l]), Some(h * p.k8)],
+            vec![
+                None,
+                Some(block22_value(h, &p.t, p.lambda, p.block22)),
+                None,
+            ],
+            vec![None, None, Some(-&eye * mu)],
+        ],
+        &[n, n, n],
+    )
+}
+
+/// The (55) combination for (i, l), with nalgebra.
+pub fn condition55(
+    p: &ControllerProblem,
+    i: usize,
+    l: usize,
+    h: &DMatrix<f64>,
+    s: &[DMatrix<f64>],
+    mu: f64,
+) -> DMatrix<f64> {
+    let ns = p.rules.len();
+    if ns == 1 {
+        return f_il(p, 0, 0, h, s, mu);
+    }
+    f_il(p, i, i, h, s, mu) * (2.0 / (ns as f64 - 1.0))
+        + f_il(p, i, l, h, s, mu)
+        + f_il(p, l, i, h, s, mu)
+}
+
+/// `F_il` as an affine expression in the builder.
+fn f_il_affine(
+    p: &ControllerProblem,
+    i: usize,
+    l: usize,
+    h: &Affine,
+    s: &[Affine],
+    mu: &Affine,
+) -> Affine {
+    let n = h.nrows();
+    let (a, b) = &p.rules[i];
+    let mu_i = mu.times_identity(n);
+    let gamma = h.lmul(a).sub(&s[l].lmul(b)).plus_t().add(&mu_i);
+    let x22 = match p.block22 {
+        Block22::Corrected => h
+            .rmul(&p.t.transpose())
+            .plus_t()
+            .scale(-p.lambda)
+            .add(&Affine::scaled_identity(n, p.lambda)),
+        Block22::Printed => {
+            let m = h
+                .rmul(&p.t.transpose())
+                .scale(-p.lambda)
+                .add(&h.lmul(&p.t).scale(p.lambda))
+                .add(&Affine::scaled_identity(n, p.lambda));
+            // Only the symmetric part enters x' M x.
+            m.plus_t().scale(0.5)
+        }
+    };
+    let bs = s[l].lmul(b);
+    let hk = h.scale(p.k8);
+    let z = Affine::zeros(n, n);
+    Affine::blocks(&[
+        vec![gamma, bs.clone(), hk.clone()],
+        vec![bs.t(), x22, z.clone()],
+        vec![hk.t(), z, mu_i.scale(-1.0)],
+    ])
+}
+
+fn pairs(ns: usize) -> Vec<(usize, usize)> {
+    if ns == 1 {
+        return vec![(0, 0)];
+    }
+    (0..ns).flat_map(|i| (0..ns).map(move |l| (i, l))).collect()
+}
+
+fn cond_name(ns: usize, i: usize, l: usize) -> String {
+    if ns == 1 {
+        "(55) F_11".into()
+    } else {
+        format!("(55) i={} l={}", i + 1, l + 1)
+    }
+}
+
+/// Necessary conditions that explain an infeasible (55)-(58).
+pub fn necessary_conditions(p: &ControllerProblem) -> Vec<String> {
+    let mut out = Vec::new();
+    match p.block22 {
+        Block22::Printed => out.push(format!(
+            "the printed (2,2) block -lambda H T' + lambda T H + lambda I has symmetric part \
+             lambda I = {} I > 0, so no F_il is negative definite for any data",
+            p.lambda
+        )),
+        Block22::Corrected => {
+            // -lambda (H T' + T H) + lambda I < 0 with H > 0 needs -T Hurwitz (Lyapunov).
+            let re = max_real_eig(&(-&p.t));
+            if re >= 0.0 {
+                out.push(format!(
+                    "the (2,2) block -lambda (H T' + T H) + lambda I < 0 with H > 0 needs -T \
+                     Hurwitz, but -T has an eigenvalue with real part {re:.6} (T = {})",
+                    p.t
+                ));
+            }
+        }
+    }
+    if p.lambda <= 0.0 {
+        out.push(format!("lambda = {} must be positive", p.lambda));
+    }
+    out
+}
+
+/// Build and solve (55)-(58); re-check with nalgebra.
+pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
+    let n = p.t.nrows();
+    let nu = p.rules[0].1.ncols();
+    let ns = p.rules.len();
+    let mut sdp = Sdp::new();
+    let h = sdp.symmetric(n);
+    let mu = sdp.scalar();
+    let (s, objective) = match mode {
+        Mode::Synthesize(o) => (
+            (0..ns).map(|_| sdp.matrix(nu, n)).collect::<Vec<_>>(),
+            Some(*o),
+        ),
+        Mode::Verify(k) => (k.iter().map(|kl| h.lmul(kl)).collect(), None),
+    };
+    let delta = p.delta;
+    let margin = match objective {
+        Some(Objective::MaxMargin) => Some(sdp.scalar()),
+        _ => None,
+    };
+    let big = 3 * n;
+    let rhs = |m: &Option<Affine>| match m {
+        Some(d) => d.times_identity(big),
+        None => Affine::scaled_identity(big, delta),
+    };
+    for (i, l) in pairs(ns) {
+        let m = if ns == 1 {
+            f_il_affine(p, 0, 0, &h, &s, &mu)
+        } else {
+            f_il_affine(p, i, i, &h, &s, &mu)
+                .scale(2.0 / (ns as f64 - 1.0))
+                .add(&f_il_affine(p, i, l, &h, &s, &mu))
+                .add(&f_il_affine(p, l, i, &h, &s, &mu))
+        };
+        sdp.nsd(cond_name(ns, i, l), m.add(&rhs(&margin)));
+    }
+    sdp.psd("H > 0", h.sub(&Affine::scaled_identity(n, delta)));
+    sdp.psd(
+        "mu > 0",
+        mu.sub(&Affine::constant(DMatrix::from_element(1, 1, delta))),
+    );
+    let mut notes = Vec::new();
+    match objective {
+        Some(Objective::MinGain) => {
+            // [[H, S_l'], [S_l, t I]] >= 0 and H >= I give K_l K_l' <= K_l H K_l' <= t I.
+            let t = sdp.scalar();
+            sdp.psd("min-gain H >= I", h.sub(&Affine::scaled_identity(n, 1.0)));
+            for (l, sl) in s.iter().enumerate() {
+                sdp.psd(
+                    format!("min-gain bound l={}", l + 1),
+                    Affine::blocks(&[
+                        vec![h.clone(), sl.t()],
+                        vec![sl.clone(), t.times_identity(nu)],
+                    ]),
+                );
+            }
+            sdp.minimize(&t);
+            notes.push("objective min-gain: minimise t with [[H, S_l'], [S_l, t I]] >= 0, H >= I, so ||K_l||^2 <= t".into());
+        }
+        Some(Objective::MaxMargin) => {
+            let d = margin.as_ref().expect("margin variable");
+            sdp.nsd(
+                "max-margin H <= 100 I",
+                h.sub(&Affine::scaled_identity(n, 100.0)),
+            );
+            sdp.nsd(
+                "max-margin d <= 1e3",
+                d.sub(&Affine::constant(DMatrix::from_element(1, 1, 1e3))),
+            );
+            sdp.minimize(&d.scale(-1.0));
+            notes.push(
+                "objective max-margin: maximise d with every (55) <= -d I, H <= 100 I".into(),
+            );
+        }
+        Some(Objective::Feasibility) => {
+            notes.push("objective feasibility: no objective, margin delta".into())
+        }
+        None => notes.push("verify: S_l = K_l H, find H > 0, mu > 0 with margin delta".into()),
+    }
+    let sol = sdp.solve();
+    let mut res = ControllerResult {
+        mode: match mode {
+            Mode::Synthesize(o) => format!("synthesize {}", objective_name(*o)),
+            Mode::Verify(_) => "verify".into(),
+        },
+        objective,
+        lambda: p.lambda,
+        k8: p.k8,
+        delta,
+        block22: p.block22,
+        status: sol.status,
+        solver_status: sol.solver_status.clone(),
+        iterations: sol.iterations,
+        h: None,
+        mu: None,
+        k: Vec::new(),
+        gain_norms: Vec::new(),
+        checks: Vec::new(),
+        notes,
+        passed: false,
+    };
+    if !sol.status.has_solution() {
+        res.notes.extend(necessary_conditions(p));
+        return res;
+    }
+    let hv = sol.value(&h);
+    let muv = sol.scalar(&mu);
+    let k: Vec<DMatrix<f64>> = match mode {
+        Mode::Verify(k) => k.clone(),
+        Mode::Synthesize(_) => {
+            let Some(h_inv) = hv.clone().try_inverse() else {
+                res.notes.push("the returned H is singular".into());
+                return res;
+            };
+            s.iter().map(|sl| sol.value(sl) * &h_inv).collect()
+        }
+    };
+    if let Some(d) = &margin {
+        let dv = sol.scalar(d);
+        if dv < delta {
+            res.notes.push(format!(
+                "max-margin: best margin d = {dv:e} < delta = {delta:e}"
+            ));
+        }
+    }
+    res.checks = recheck_gains(p, &hv, muv, &k);
+    res.passed = res.checks.iter().all(|c| c.passed);
+    res.gain_norms = k.iter().map(norm2).collect();
+    res.h = Some(hv);
+    res.mu = Some(muv);
+    res.k = k;
+    res
+}
+
+/// Re-check every (55) instance, H > 0 and mu > 0 with `S_l = K_l H` recomputed from the gains.
+pub fn recheck_gains(
+    p: &ControllerProblem,
+    h: &DMatrix<f64>,
+    mu: f64,
+    k: &[DMatrix<f64>],
+) -> Vec<Check> {
+    let ns = p.rules.len();
+    let s: Vec<DMatrix<f64>> = k.iter().map(|kl| kl * h).collect();
+    let mut out = vec![
+        recheck::psd("H > 0", h, p.delta),
+        recheck::greater("mu = 1/eps > 0", "mu", mu, 0.5 * p.delta),
+    ];
+    for (i, l) in pairs(ns) {
+        out.push(recheck::nsd(
+            cond_name(ns, i, l),
+            &condition55(p, i, l, h, &s, mu),
+            p.delta,
+        ));
+    }
+    out
+}
+
+pub fn objective_name(o: Objective) -> &'static str {
+    match o {
+        Objective::Feasibility => "feasibility",
+        Objective::MinGain => "min-gain",
+        Objective::MaxMargin => "max-margin",
+    }
+}

@@ -1,0 +1,520 @@
+//! A small LMI builder on top of clarabel.
+//!
+//! Scalar decision variables are columns; matrix variables are affine expressions
+//! `M(x) = M0 + sum_k x_k M_k` ([`Affine`]). A constraint `M(x) >= 0` on a symmetric `M` becomes a
+//! `PSDTriangleConeT` row block in clarabel's form `A x + s = b, s in K`, with `s = svec(M(x))`:
+//! upper triangle, column by column, off-diagonal entries times sqrt(2) (clarabel 0.11,
+//! `algebra/dense/matrix_math.rs::mat_to_svec`). So `b = svec(M0)` and column k of `A` is
+//! `-svec(M_k)`. 1 x 1 constraints go to the nonnegative cone.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::DMatrix;
+use std::collections::BTreeMap;
+
+/// An affine matrix expression `M0 + sum_k x_k M_k` in the scalar variables `x`.
+#[derive(Debug, Clone)]
+pub struct Affine {
+    constant: DMatrix<f64>,
+    terms: BTreeMap<usize, DMatrix<f64>>,
+}
+
+impl Affine {
+    pub fn constant(m: DMatrix<f64>) -> Affine {
+        Affine {
+            constant: m,
+            terms: BTreeMap::new(),
+        }
+    }
+
+    pub fn zeros(rows: usize, cols: usize) -> Affine {
+        Affine::constant(DMatrix::zeros(rows, cols))
+    }
+
+    /// `c I` (n x n).
+    pub fn scaled_identity(n: usize, c: f64) -> Affine {
+        Affine::constant(DMatrix::identity(n, n) * c)
+    }
+
+    pub fn nrows(&self) -> usize {
+        self.constant.nrows()
+    }
+
+    pub fn ncols(&self) -> usize {
+        self.constant.ncols()
+    }
+
+    fn shape(&self) -> (usize, usize) {
+        self.constant.shape()
+    }
+
+    fn map(&self, f: impl Fn(&DMatrix<f64>) -> DMatrix<f64>) -> Affine {
+        Affine {
+            constant: f(&self.constant),
+            terms: self.terms.iter().map(|(k, m)| (*k, f(m))).collect(),
+        }
+    }
+
+    pub fn add(&self, other: &Affine) -> Affine {
+        assert_eq!(self.shape(), other.shape(), "Affine::add: shapes differ");
+        let mut out = self.clone();
+        out.constant += &other.constant;
+        for (k, m) in &other.terms {
+            match out.terms.get_mut(k) {
+                Some(t) => *t += m,
+                None => {
+                    out.terms.insert(*k, m.clone());
+                }
+            }
+        }
+        out
+    }
+
+    pub fn sub(&self, other: &Affine) -> Affine {
+        self.add(&other.scale(-1.0))
+    }
+
+    pub fn scale(&self, c: f64) -> Affine {
+        self.map(|m| m * c)
+    }
+
+    /// `L M(x)`.
+    pub fn lmul(&self, l: &DMatrix<f64>) -> Affine {
+        assert_eq!(l.ncols(), self.nrows(), "Affine::lmul: inner sizes differ");
+        self.map(|m| l * m)
+    }
+
+    /// `M(x) R`.
+    pub fn rmul(&self, r: &DMatrix<f64>) -> Affine {
+        assert_eq!(self.ncols(), r.nrows(), "Affine::rmul: inner sizes differ");
+        self.map(|m| m * r)
+    }
+
+    pub fn t(&self) -> Affine {
+        self.map(|m| m.transpose())
+    }
+
+    /// `M + M'`, the paper's `M + (*)`.
+    pub fn plus_t(&self) -> Affine {
+        self.add(&self.t())
+    }
+
+    /// `e I_n` for a 1 x 1 expression `e`.
+    pub fn times_identity(&self, n: usize) -> Affine {
+        assert_eq!(
+            self.shape(),
+            (1, 1),
+            "times_identity needs a 1 x 1 expression"
+        );
+        self.map(|m| DMatrix::identity(n, n) * m[(0, 0)])
+    }
+
+    /// The trace, a 1 x 1 expression.
+    pub fn trace(&self) -> Affine {
+        self.map(|m| DMatrix::from_element(1, 1, m.trace()))
+    }
+
+    /// Assemble a block matrix; every row of blocks must have the same heights, columns the same widths.
+    pub fn blocks(grid: &[Vec<Affine>]) -> Affine {
+        let heights: Vec<usize> = grid.iter().map(|row| row[0].nrows()).collect();
+        let widths: Vec<usize> = grid[0].iter().map(|b| b.ncols()).collect();
+        let (h, w) = (heights.iter().sum(), widths.iter().sum());
+        let mut out = Affine::zeros(h, w);
+        let mut r0 = 0;
+        for (i, row) in grid.iter().enumerate() {
+            assert_eq!(
+                row.len(),
+                widths.len(),
+                "Affine::blocks: ragged block row {i}"
+            );
+            let mut c0 = 0;
+            for (j, b) in row.iter().enumerate() {
+                assert_eq!(
+                    b.shape(),
+                    (heights[i], widths[j]),
+                    "Affine::blocks: block ({i},{j}) has the wrong size"
+                );
+                out.constant
+                    .view_mut((r0, c0), b.shape())
+                    .copy_from(&b.constant);
+                for (k, m) in &b.terms {
+                    out.terms
+                        .entry(*k)
+                        .or_insert_with(|| DMatrix::zeros(h, w))
+                        .view_mut((r0, c0), b.shape())
+                        .copy_from(m);
+                }
+                c0 += widths[j];
+            }
+            r0 += heights[i];
+        }
+        out
+    }
+
+    /// Value at `x`.
+    pub fn eval(&self, x: &[f64]) -> DMatrix<f64> {
+        let mut m = self.constant.clone();
+        for (k, t) in &self.terms {
+            m += t * x[*k];
+        }
+        m
+    }
+
+    /// Largest asymmetry of the constant and coefficient matrices (0 for a symmetric expression).
+    fn asymmetry(&self) -> f64 {
+        std::iter::once(&self.constant)
+            .chain(self.terms.values())
+            .map(|m| (m - m.transpose()).amax())
+            .fold(0.0, f64::max)
+    }
+
+    fn scale_norm(&self) -> f64 {
+        std::iter::once(&self.constant)
+            .chain(self.terms.values())
+            .map(|m| m.amax())
+            .fold(1.0, f64::max)
+    }
+}
+
+/// How a solve ended, reduced to what the design needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SdpStatus {
+    Solved,
+    AlmostSolved,
+    Infeasible,
+    AlmostInfeasible,
+    Unbounded,
+    /// Iteration/time limit, numerical error, no progress.
+    Failed,
+}
+
+impl SdpStatus {
+    pub fn has_solution(self) -> bool {
+        matches!(self, SdpStatus::Solved | SdpStatus::AlmostSolved)
+    }
+    pub fn is_infeasible(self) -> bool {
+        matches!(self, SdpStatus::Infeasible | SdpStatus::AlmostInfeasible)
+    }
+}
+
+/// A solve's outcome.
+#[derive(Debug, Clone)]
+pub struct SdpSolution {
+    pub status: SdpStatus,
+    /// clarabel's own status name, for reports.
+    pub solver_status: String,
+    pub x: Vec<f64>,
+    pub objective: f64,
+    pub iterations: u32,
+    pub solve_time: f64,
+}
+
+impl SdpSolution {
+    pub fn value(&self, e: &Affine) -> DMatrix<f64> {
+        e.eval(&self.x)
+    }
+    pub fn scalar(&self, e: &Affine) -> f64 {
+        e.eval(&self.x)[(0, 0)]
+    }
+}
+
+/// A named constraint `M(x) >= 0` (or `M(x) = 0` when `equality`).
+#[derive(Debug, Clone)]
+struct Lmi {
+    name: String,
+    m: Affine,
+    equality: bool,
+}
+
+/// A semidefinite program: minimise `c' x` subject to named LMIs `M_j(x) >= 0`.
+#[derive(Debug, Clone, Default)]
+pub struct Sdp {
+    nvars: usize,
+    lmis: Vec<Lmi>,
+    objective: BTreeMap<usize, f64>,
+}
+
+impl Sdp {
+    pub fn new() -> Sdp {
+        Sdp::default()
+    }
+
+    pub fn nvars(&self) -> usize {
+        self.nvars
+    }
+
+    fn var(&mut self) -> usize {
+        self.nvars += 1;
+        self.nvars - 1
+    }
+
+    /// A free scalar variable (1 x 1).
+    pub fn scalar(&mut self) -> Affine {
+        let k = self.var();
+        let mut e = Affine::zeros(1, 1);
+        e.terms.insert(k, DMatrix::from_element(1, 1, 1.0));
+        e
+    }
+
+    /// A free symmetric n x n matrix variable: n(n+1)/2 scalars, basis E_ii and E_ij + E_ji.
+    pub fn symmetric(&mut self, n: usize) -> Affine {
+        let mut e = Affine::zeros(n, n);
+        for c in 0..n {
+            for r in 0..=c {
+                let k = self.var();
+                let mut m = DMatrix::zeros(n, n);
+                m[(r, c)] = 1.0;
+                m[(c, r)] = 1.0;
+                e.terms.insert(k, m);
+            }
+        }
+        e
+    }
+
+    /// A free rows x cols matrix variable.
+    pub fn matrix(&mut self, rows: usize, cols: usize) -> Affine {
+        let mut e = Affine::zeros(rows, cols);
+        for c in 0..cols {
+            for r in 0..rows {
+                let k = self.var();
+                let mut m = DMatrix::zeros(rows, cols);
+                m[(r, c)] = 1.0;
+                e.terms.insert(k, m);
+            }
+        }
+        e
+    }
+
+    /// `m >= 0` (positive semidefinite). `m` must be symmetric: an asymmetric one is a bug in
+    /// the caller's assembly, so it panics rather than being silently symmetrised.
+    pub fn psd(&mut self, name: impl Into<String>, m: Affine) {
+        let name = name.into();
+        assert_eq!(m.nrows(), m.ncols(), "LMI {name}: not square");
+        let asym = m.asymmetry();
+        assert!(
+            asym <= 1e-12 * m.scale_norm(),
+            "LMI {name}: assembled matrix is not symmetric (asymmetry {asym:e})"
+        );
+        if m.nrows() > 0 {
+            self.lmis.push(Lmi {
+                name,
+                m,
+                equality: false,
+            });
+        }
+    }
+
+    /// `m = 0`, entry by entry (any shape).
+    pub fn eq(&mut self, name: impl Into<String>, m: Affine) {
+        if m.nrows() * m.ncols() > 0 {
+            self.lmis.push(Lmi {
+                name: name.into(),
+                m,
+                equality: true,
+            });
+        }
+    }
+
+    /// `m <= 0`.
+    pub fn nsd(&mut self, name: impl Into<String>, m: Affine) {
+        self.psd(name, m.scale(-1.0));
+    }
+
+    /// Minimise the 1 x 1 expression `e` (its constant is irrelevant).
+    pub fn minimize(&mut self, e: &Affine) {
+        assert_eq!(e.shape(), (1, 1), "objective must be 1 x 1");
+        self.objective = e.terms.iter().map(|(k, m)| (*k, m[(0, 0)])).collect();
+    }
+
+    /// Names of the constraints, in insertion order.
+    pub fn constraint_names(&self) -> Vec<&str> {
+        self.lmis.iter().map(|l| l.name.as_str()).collect()
+    }
+
+    pub fn solve(&self) -> SdpSolution {
+        self.solve_filtered(|_| true)
+    }
+
+    /// Solve with only the constraints whose name passes `keep` (for infeasibility diagnosis).
+    pub fn solve_filtered(&self, keep: impl Fn(&str) -> bool) -> SdpSolution {
+        let n = self.nvars;
+        let (mut ri, mut ci, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+        let mut b = Vec::new();
+        let mut cones = Vec::new();
+        let mut row = 0;
+        let sqrt2 = std::f64::consts::SQRT_2;
+        for lmi in self.lmis.iter().filter(|l| keep(&l.name)) {
+            if lmi.equality {
+                // s = b - A x = vec(M(x)) in the zero cone.
+                let (nr, nc) = lmi.m.shape();
+                for c in 0..nc {
+                    for r in 0..nr {
+                        b.push(lmi.m.constant[(r, c)]);
+                        for (k, m) in &lmi.m.terms {
+                            if m[(r, c)] != 0.0 {
+                                ri.push(row);
+                                ci.push(*k);
+                                vals.push(-m[(r, c)]);
+                            }
+                        }
+                        row += 1;
+                    }
+                }
+                cones.push(SupportedConeT::ZeroConeT(nr * nc));
+                continue;
+            }
+            let d = lmi.m.nrows();
+            for c in 0..d {
+                for r in 0..=c {
+                    let w = if r == c { 1.0 } else { sqrt2 };
+                    b.push(w * lmi.m.constant[(r, c)]);
+                    for (k, m) in &lmi.m.terms {
+                        let v = m[(r, c)];
+                        if v != 0.0 {
+                            ri.push(row);
+                            ci.push(*k);
+                            vals.push(-w * v);
+                        }
+                    }
+                    row += 1;
+                }
+            }
+            cones.push(if d == 1 {
+                SupportedConeT::NonnegativeConeT(1)
+            } else {
+                SupportedConeT::PSDTriangleConeT(d)
+            });
+        }
+        let a = CscMatrix::new_from_triplets(row, n, ri, ci, vals);
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        for (k, v) in &self.objective {
+            q[*k] = *v;
+        }
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: 500,
+            ..DefaultSettings::default()
+        };
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => {
+                return SdpSolution {
+                    status: SdpStatus::Failed,
+                    solver_status: format!("setup error: {e}"),
+                    x: vec![0.0; n],
+                    objective: f64::NAN,
+                    iterations: 0,
+                    solve_time: 0.0,
+                }
+            }
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let status = match sol.status {
+            SolverStatus::Solved => SdpStatus::Solved,
+            SolverStatus::AlmostSolved => SdpStatus::AlmostSolved,
+            SolverStatus::PrimalInfeasible => SdpStatus::Infeasible,
+            SolverStatus::AlmostPrimalInfeasible => SdpStatus::AlmostInfeasible,
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                SdpStatus::Unbounded
+            }
+            _ => SdpStatus::Failed,
+        };
+        SdpSolution {
+            status,
+            solver_status: format!("{:?}", sol.status),
+            x: sol.x.clone(),
+            objective: sol.obj_val,
+            iterations: sol.iterations,
+            solve_time: sol.solve_time,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::mat;
+
+    #[test]
+    fn min_t_with_2x2_lmi() {
+        // [[t, 1], [1, t]] >= 0  <=>  t >= 1.
+        let mut sdp = Sdp::new();
+        let t = sdp.scalar();
+        let m = Affine::blocks(&[
+            vec![t.clone(), Affine::constant(mat(&[&[1.0]]))],
+            vec![Affine::constant(mat(&[&[1.0]])), t.clone()],
+        ]);
+        sdp.psd("m", m);
+        sdp.minimize(&t);
+        let s = sdp.solve();
+        assert_eq!(s.status, SdpStatus::Solved);
+        assert!((s.scalar(&t) - 1.0).abs() < 1e-6, "t = {}", s.scalar(&t));
+    }
+
+    #[test]
+    fn trace_of_psd_majorant_is_sum_of_positive_eigenvalues() {
+        // min tr X s.t. X >= A, X >= 0: optimum = sum of positive eigenvalues of A (3 for
+        // eig(A) = {3, -1}). A wrong sqrt(2) scaling of off-diagonals changes this value.
+        let a = mat(&[&[1.0, 2.0], &[2.0, 1.0]]);
+        let mut sdp = Sdp::new();
+        let x = sdp.symmetric(2);
+        sdp.psd("x-a", x.sub(&Affine::constant(a.clone())));
+        sdp.psd("x", x.clone());
+        let tr = x
+            .lmul(&mat(&[&[1.0, 0.0]]))
+            .rmul(&mat(&[&[1.0], &[0.0]]))
+            .add(&x.lmul(&mat(&[&[0.0, 1.0]])).rmul(&mat(&[&[0.0], &[1.0]])));
+        sdp.minimize(&tr);
+        let s = sdp.solve();
+        assert_eq!(s.status, SdpStatus::Solved);
+        let xv = s.value(&x);
+        assert!((xv.trace() - 3.0).abs() < 1e-6, "tr X = {}", xv.trace());
+        // X = projection of A on the PSD cone = 3/2 [[1,1],[1,1]].
+        assert!((xv[(0, 1)] - 1.5).abs() < 1e-5, "X = {xv}");
+    }
+
+    #[test]
+    fn infeasible_and_filtered() {
+        // x >= 1 and x <= 0 is infeasible; without the second it is solvable.
+        let mut sdp = Sdp::new();
+        let x = sdp.scalar();
+        sdp.psd("x>=1", x.sub(&Affine::constant(mat(&[&[1.0]]))));
+        sdp.nsd("x<=0", x.clone());
+        sdp.minimize(&x);
+        assert!(sdp.solve().status.is_infeasible());
+        let s = sdp.solve_filtered(|n| n != "x<=0");
+        assert!(s.status.has_solution());
+        assert!((s.scalar(&x) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn rectangular_matrix_variable_in_schur_complement() {
+        // min t s.t. [[I, S'], [S, t]] >= 0, S (1x2) with S e1 = 3, S e2 = 4 -> t = |S|^2 = 25.
+        let mut sdp = Sdp::new();
+        let s = sdp.matrix(1, 2);
+        let t = sdp.scalar();
+        sdp.psd(
+            "schur",
+            Affine::blocks(&[
+                vec![Affine::scaled_identity(2, 1.0), s.t()],
+                vec![s.clone(), t.clone()],
+            ]),
+        );
+        let e1 = s.rmul(&mat(&[&[1.0], &[0.0]]));
+        let e2 = s.rmul(&mat(&[&[0.0], &[1.0]]));
+        for (name, e, v) in [("e1", e1, 3.0), ("e2", e2, 4.0)] {
+            sdp.eq(name, e.sub(&Affine::constant(mat(&[&[v]]))));
+        }
+        sdp.minimize(&t);
+        let sol = sdp.solve();
+        assert!(sol.status.has_solution(), "{:?}", sol.status);
+        assert!(
+            (sol.scalar(&t) - 25.0).abs() < 1e-5,
+            "t = {}",
+            sol.scalar(&t)
+        );
+    }
+}

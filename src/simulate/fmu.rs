@@ -1,0 +1,190 @@
+//! A [`Slave`] backed by a real FMI 2.0 co-simulation FMU: the fmi crate unpacks the .fmu,
+//! dlopens its binary, and every call below goes through the FMU's C API.
+
+use super::fmu_log;
+use super::master::{Slave, Variables};
+use anyhow::{anyhow, bail, Context, Result};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::schema::{Causality, Initial, ScalarVariable, ScalarVariableElement, Variability};
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
+use fmi::traits::FmiImport;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// An unpacked FMU whose modelDescription has been read; nothing is loaded or instantiated yet.
+pub struct Fmu {
+    label: String,
+    role: String,
+    vars: Variables,
+    import: Fmi2Import,
+}
+
+impl Fmu {
+    /// Unpacks `path` and reads its Real inputs and outputs; `role` ("plant", "controller")
+    /// names it in errors.
+    pub fn open(role: &str, path: &Path) -> Result<Self> {
+        let label = format!("{role} FMU {}", path.display());
+        if !path.is_file() {
+            bail!("{label}: no such file");
+        }
+        let import: Fmi2Import = fmi::import::from_path(path)
+            .map_err(|e| anyhow!("{label}: not a readable FMI 2.0 FMU: {e}"))?;
+        let md = import.model_description();
+        if md.co_simulation.is_none() {
+            bail!("{label}: model `{}` has no CoSimulation interface", md.model_name);
+        }
+        let vars = real_ports(&label, &md.model_variables.variables)?;
+        Ok(Fmu { label, role: role.to_string(), vars, import })
+    }
+
+    pub fn label(&self) -> &str {
+        &self.label
+    }
+
+    pub fn variables(&self) -> &Variables {
+        &self.vars
+    }
+
+    /// Loads the FMU's binary and calls fmi2Instantiate (co-simulation).
+    pub fn instantiate(self) -> Result<FmuSlave> {
+        fmu_log::install();
+        static COUNT: AtomicUsize = AtomicUsize::new(0);
+        let instance_name = format!("{}-{}", self.role, COUNT.fetch_add(1, Ordering::Relaxed));
+        let instance = self.import.instantiate_cs(&instance_name, false, false).map_err(|e| {
+            let logged = fmu_log::take(&instance_name);
+            anyhow!("{}: fmi2Instantiate failed: {e}{}", self.label, said(&logged))
+        })?;
+        let Fmu { label, vars, import, .. } = self;
+        Ok(FmuSlave { label, instance_name, vars, instance, import })
+    }
+}
+
+/// An instantiated FMU, driven by the master.
+pub struct FmuSlave {
+    label: String,
+    /// Unique per process, so that captured log messages are not mixed up between runs.
+    instance_name: String,
+    vars: Variables,
+    // Declared before `import`: the instance is freed before the unpacked folder is removed.
+    instance: InstanceCS,
+    import: Fmi2Import,
+}
+
+impl FmuSlave {
+    /// Sets start values before initialisation; each name must be a settable Real variable.
+    pub fn set_start_values(&mut self, values: &[(String, f64)]) -> Result<()> {
+        let all = &self.import.model_description().model_variables.variables;
+        for (name, value) in values {
+            let Some(sv) = all.iter().find(|v| &v.name == name) else {
+                let settable: Vec<&str> =
+                    all.iter().filter(|v| settable(v).is_ok()).map(|v| v.name.as_str()).collect();
+                bail!(
+                    "{}: no variable `{name}` (settable start values: {})",
+                    self.label,
+                    if settable.is_empty() { "none".into() } else { settable.join(", ") }
+                );
+            };
+            settable(sv).map_err(|why| anyhow!("{}: cannot set start value of `{name}`: {why}", self.label))?;
+            if !value.is_finite() {
+                bail!("{}: start value of `{name}` must be finite, got {value}", self.label);
+            }
+            let r = Common::set_real(&mut self.instance, &[sv.value_reference], &[*value]);
+            check(r, &self.instance_name)
+                .with_context(|| format!("{}: fmi2SetReal of start value `{name}` = {value}", self.label))?;
+        }
+        Ok(())
+    }
+}
+
+/// FMI 2.0 allows setting, before initialisation, inputs, parameters, and variables with
+/// initial = exact or approx (never constants).
+fn settable(sv: &ScalarVariable) -> Result<(), String> {
+    if !matches!(sv.elem, ScalarVariableElement::Real(_)) {
+        return Err("it is not a Real".into());
+    }
+    if sv.variability == Some(Variability::Constant) {
+        return Err("it is a constant".into());
+    }
+    match (&sv.causality, &sv.initial) {
+        (Causality::Parameter | Causality::Input, _) => Ok(()),
+        (_, Some(Initial::Exact | Initial::Approx)) => Ok(()),
+        (c, i) => Err(format!(
+            "causality {c}, initial {} (only parameters, inputs and variables with initial=exact/approx can be set)",
+            i.as_ref().map_or("calculated".to_string(), |i| i.to_string())
+        )),
+    }
+}
+
+fn real_ports(label: &str, all: &[ScalarVariable]) -> Result<Variables> {
+    let mut vars = Variables::default();
+    for sv in all {
+        let is_real = matches!(sv.elem, ScalarVariableElement::Real(_));
+        match sv.causality {
+            Causality::Input if !is_real => {
+                bail!("{label}: input `{}` is not a Real; only Real signals can be coupled", sv.name)
+            }
+            Causality::Input => vars.inputs.push((sv.name.clone(), sv.value_reference)),
+            Causality::Output if is_real => vars.outputs.push((sv.name.clone(), sv.value_reference)),
+            _ => {}
+        }
+    }
+    Ok(vars)
+}
+
+fn said(logged: &[String]) -> String {
+    if logged.is_empty() {
+        String::new()
+    } else {
+        format!("; the FMU logged: {}", logged.join(" | "))
+    }
+}
+
+/// Every status but fmi2OK is an error (a warning too: this master does not ignore them).
+fn check(r: Result<Fmi2Res, Fmi2Error>, instance: &str) -> Result<()> {
+    let status = match r {
+        Ok(Fmi2Res::OK) => return Ok(()),
+        Ok(Fmi2Res::Warning) => "fmi2Warning",
+        Ok(Fmi2Res::Pending) => "fmi2Pending (asynchronous doStep is not supported)",
+        Err(Fmi2Error::Discard) => "fmi2Discard",
+        Err(Fmi2Error::Error) => "fmi2Error",
+        Err(Fmi2Error::Fatal) => "fmi2Fatal",
+        Err(Fmi2Error::TypesPlatformMismatch(p)) => bail!("types platform `{p}` is not `default`"),
+    };
+    bail!("status {status}{}", said(&fmu_log::take(instance)))
+}
+
+impl Slave for FmuSlave {
+    fn label(&self) -> &str {
+        &self.label
+    }
+
+    fn variables(&self) -> &Variables {
+        &self.vars
+    }
+
+    fn init(&mut self, start: f64, stop: f64) -> Result<()> {
+        let n = &self.instance_name;
+        check(Common::setup_experiment(&mut self.instance, None, start, Some(stop)), n)
+            .context("fmi2SetupExperiment")?;
+        check(Common::enter_initialization_mode(&mut self.instance), n)
+            .context("fmi2EnterInitializationMode")?;
+        check(Common::exit_initialization_mode(&mut self.instance), n).context("fmi2ExitInitializationMode")
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
+        check(Common::set_real(&mut self.instance, vrs, values), &self.instance_name)
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<()> {
+        check(Common::get_real(&mut self.instance, vrs, values), &self.instance_name)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        check(self.instance.do_step(t, h, true), &self.instance_name)
+    }
+
+    fn terminate(&mut self) -> Result<()> {
+        check(Common::terminate(&mut self.instance), &self.instance_name)
+    }
+}

@@ -1,8 +1,57 @@
-//! tsfmu: design a sliding-mode-observer-based fuzzy controller for a TS model and export it as FMUs.
+//! tsfmu: design a sliding-mode-observer-based fuzzy controller for a TS model and export it as
+//! FMI 2.0 co-simulation FMUs.
+
+mod atomic;
+mod design_cmd;
+mod fmu_archive;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The FMU binaries, built and embedded by build.rs.
+#[allow(dead_code)]
 mod fmu_binaries {
     pub const CONTROLLER: &[u8] = include_bytes!(env!("TSFMU_CONTROLLER_SO"));
     pub const PLANT: &[u8] = include_bytes!(env!("TSFMU_PLANT_SO"));
 }
-fn main() {
-    println!("{} {}", fmu_binaries::CONTROLLER.len(), fmu_binaries::PLANT.len());
+
+#[derive(Parser)]
+#[command(name = "tsfmu", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Design the observer and controller for a TS model (default: the paper's example).
+    Design(design_cmd::DesignArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<()> = match cli.command {
+        Command::Design(args) => design_cmd::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("tsfmu: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Read a model file, or the embedded paper example when none is given.
+pub fn load_model(path: Option<&PathBuf>) -> Result<ts_model::TsModel> {
+    match path {
+        None => Ok(ts_model::TsModel::paper()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
+            Ok(ts_model::file::parse_model(&text, &p.display().to_string())?)
+        }
+    }
 }

@@ -1,0 +1,75 @@
+//! `tsfmu design [MODEL.toml] [--out design.json] [--verify-gains]`.
+
+use crate::{atomic, load_model};
+use anyhow::{bail, Context, Result};
+use std::path::PathBuf;
+use ts_design::{BoundsChoice, DesignOptions};
+use ts_model::model::Objective;
+
+#[derive(clap::Args)]
+pub struct DesignArgs {
+    /// The TS model file (TOML); default: the paper's example (59)-(62).
+    pub model: Option<PathBuf>,
+    /// Where to write the design file.
+    #[arg(long, default_value = "design.json")]
+    pub out: PathBuf,
+    /// Also verify the model's published gains K_l: find H and eps that certify them.
+    #[arg(long)]
+    pub verify_gains: bool,
+    /// Export the published gains instead of the designed ones (they are verified first).
+    #[arg(long)]
+    pub use_published_gains: bool,
+    /// lambda of (47) and (55)-(58); default: the model file's.
+    #[arg(long)]
+    pub lambda: Option<f64>,
+    /// Controller objective: feasibility, min-gain or max-margin; default: the model file's.
+    #[arg(long, value_parser = parse_objective)]
+    pub objective: Option<Objective>,
+    /// Bounds of the Theorem: stated (the file's) or computed (a posteriori over the region).
+    #[arg(long, value_parser = parse_bounds)]
+    pub bounds: Option<BoundsChoice>,
+}
+
+fn parse_objective(s: &str) -> Result<Objective, String> {
+    match s {
+        "feasibility" => Ok(Objective::Feasibility),
+        "min-gain" => Ok(Objective::MinGain),
+        "max-margin" => Ok(Objective::MaxMargin),
+        _ => Err(format!("unknown objective {s:?} (feasibility, min-gain, max-margin)")),
+    }
+}
+
+fn parse_bounds(s: &str) -> Result<BoundsChoice, String> {
+    match s {
+        "stated" => Ok(BoundsChoice::Stated),
+        "computed" => Ok(BoundsChoice::Computed),
+        _ => Err(format!("unknown bounds {s:?} (stated, computed)")),
+    }
+}
+
+impl DesignArgs {
+    pub fn options(&self) -> DesignOptions {
+        DesignOptions {
+            lambda: self.lambda,
+            objective: self.objective,
+            bounds: self.bounds,
+            use_published_gains: self.use_published_gains,
+            verify_gains: self.verify_gains,
+            ..DesignOptions::default()
+        }
+    }
+}
+
+/// Design, print the report, write design.json; a failed design writes nothing and exits non-zero.
+pub fn run(args: &DesignArgs) -> Result<()> {
+    let model = load_model(args.model.as_ref())?;
+    let design = ts_design::design(&model, &args.options())?;
+    println!("{design}");
+    if !design.passed() {
+        bail!("design failed: {}", design.failures.join("; "));
+    }
+    let json = serde_json::to_string_pretty(&design.file).context("serialising the design")?;
+    atomic::write(&args.out, json.as_bytes())?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}

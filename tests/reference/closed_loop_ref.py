@@ -56,16 +56,27 @@ def affine_flow(F, g, x0, tau):
     return E[:2, :2] @ x0 + E[:2, 2]
 
 
-def first_root(fun, T, samples=16):
-    """First root of fun on (0, T] (sign change on a sample grid, then brentq), or None."""
-    ts = np.linspace(0.0, T, samples + 1)
-    f_prev = fun(0.0)
-    for a, b in zip(ts[:-1], ts[1:]):
-        f_b = fun(b)
+def first_root(F, g, x0, fun, T, samples=16):
+    """First root in (0, T] of fun(x(tau)) along x' = F x + g, x(0) = x0, or None.
+
+    A sign change is looked for on a grid of `samples` intervals (the grid states by powers of
+    one matrix exponential), then located by brentq on the exact flow.
+    """
+    M = np.zeros((3, 3))
+    M[:2, :2] = F
+    M[:2, 2] = g
+    E = expm(M * (T / samples))
+    z = np.append(x0, 1.0)
+    f_prev = fun(x0)
+    for j in range(1, samples + 1):
+        z = E @ z
+        f_b = fun(z[:2])
+        a, b = (j - 1) * T / samples, j * T / samples
         if f_b == 0.0:
             return b
-        if np.sign(f_b) != np.sign(f_prev) and f_prev != 0.0:
-            return brentq(fun, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        if f_prev != 0.0 and np.sign(f_b) != np.sign(f_prev):
+            return brentq(lambda tau: fun(affine_flow(F, g, x0, tau)), a, b,
+                          xtol=1e-15, rtol=4 * np.finfo(float).eps)
         f_prev = f_b
     return None
 
@@ -95,7 +106,7 @@ def observer_interval(xh, y, A, b, G1, G2, m, T, stats):
         rest = T - t
         if mode == 0:
             Fs, gs = P @ A, P @ b
-            tau = first_root(lambda tau: m - abs(sigma(affine_flow(Fs, gs, xh, tau))), rest)
+            tau = first_root(Fs, gs, xh, lambda x: m - abs(sigma(x)), rest)
             tau = rest if tau is None else tau
             xh = affine_flow(Fs, gs, xh, tau)
             xh = xh + G2 * (y - C @ xh)  # exactly on e = 0 (removes rounding drift)
@@ -105,7 +116,7 @@ def observer_interval(xh, y, A, b, G1, G2, m, T, stats):
                 stats["exit"] += 1
         else:
             g = b + G1 * y + G2 * m * mode
-            tau = first_root(lambda tau: y - C @ affine_flow(F, g, xh, tau), rest)
+            tau = first_root(F, g, xh, lambda x: y - C @ x, rest)
             if tau is None:
                 tau = rest
                 xh = affine_flow(F, g, xh, rest)

@@ -3,7 +3,7 @@
 //! then step the plant (1) and the observer (31) over [t_k, t_k + h] with u_k, y_k held.
 
 use super::{Injection, ObserverController, ParamError, Plant, PlantError, StepError};
-use crate::design_file::ControllerGains;
+use crate::design_file::{ControllerGains, GainSource};
 use crate::TsModel;
 
 /// Options of [`simulate`]; `Default` is the paper's Fig. 1 run with a 1 ms communication step.
@@ -112,6 +112,33 @@ pub enum SimError {
     },
     #[error("simulation options: {0}")]
     Options(String),
+}
+
+/// The gains published with `model` (the paper's (63)-(64)) as a runtime gain set, or `None`
+/// if the file has no complete `[published]` G1, G2, K. alpha is the file's `design.alpha`.
+/// The paper publishes no P21; P21 = I is used: for n_y = 1, alpha ||P21|| P21^-1 = alpha for
+/// every P21 > 0, so the choice does not matter there.
+pub fn published_gains(model: &TsModel) -> Option<ControllerGains> {
+    let p = model.published.as_ref()?;
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+            .collect()
+    };
+    if p.k.len() != model.s() {
+        return None;
+    }
+    let ny = model.ny();
+    Some(ControllerGains {
+        source: GainSource::Published,
+        g1: rows(p.g1.as_ref()?),
+        g2: rows(p.g2.as_ref()?),
+        k: p.k.iter().map(rows).collect(),
+        alpha: model.design.alpha,
+        p21: (0..ny)
+            .map(|i| (0..ny).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+            .collect(),
+    })
 }
 
 /// Run the closed loop (1) + (31) + (34) from t = 0 to `opts.t_end`.

@@ -1,0 +1,143 @@
+//! The host's side of an instance: its logger, componentEnvironment and instance name, and
+//! which log categories are on.
+
+use crate::status::Status;
+use crate::sys;
+use std::ffi::{c_char, CStr, CString};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+pub(crate) type LoggerFn = unsafe extern "C" fn(
+    sys::fmi2ComponentEnvironment,
+    sys::fmi2String,
+    sys::fmi2Status,
+    sys::fmi2String,
+    sys::fmi2String,
+    ...
+);
+
+/// Bits of the enabled categories, in the order of `model_description::LOG_CATEGORIES` minus logAll.
+const EVENTS: u32 = 1;
+const WARNING: u32 = 2;
+const DISCARD: u32 = 4;
+const ALL: u32 = EVENTS | WARNING | DISCARD;
+
+pub(crate) struct Host {
+    pub name: CString,
+    env: sys::fmi2ComponentEnvironment,
+    logger: LoggerFn,
+    flags: AtomicU32,
+}
+
+fn category_bits(name: &str) -> Option<u32> {
+    match name {
+        "logEvents" => Some(EVENTS),
+        "logStatusWarning" => Some(WARNING),
+        "logStatusDiscard" => Some(DISCARD),
+        // Errors are always logged; the categories exist so that hosts may name them.
+        "logStatusError" | "logStatusFatal" => Some(0),
+        "logAll" => Some(ALL),
+        _ => None,
+    }
+}
+
+/// Calls a logger with the message as the argument of a "%s" format, so that '%' in the message
+/// is never read as a conversion.
+///
+/// # Safety
+/// `logger` must be a valid fmi2CallbackLogger.
+pub(crate) unsafe fn call_logger(
+    logger: LoggerFn,
+    env: sys::fmi2ComponentEnvironment,
+    name: *const c_char,
+    status: Status,
+    message: &str,
+) {
+    let category = CString::new(status.category()).unwrap_or_default();
+    let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    logger(
+        env,
+        name,
+        status.to_fmi2(),
+        category.as_ptr(),
+        c"%s".as_ptr(),
+        text.as_ptr(),
+    );
+}
+
+impl Host {
+    pub fn new(
+        name: CString,
+        env: sys::fmi2ComponentEnvironment,
+        logger: LoggerFn,
+        logging_on: bool,
+    ) -> Host {
+        // Warnings and discards are on by default, like errors: a host that turned debug logging
+        // off still hears why a call did not return fmi2OK.
+        let flags = if logging_on { ALL } else { WARNING | DISCARD };
+        Host {
+            name,
+            env,
+            logger,
+            flags: AtomicU32::new(flags),
+        }
+    }
+
+    /// Logs unless the message's category is off; Error and Fatal are always logged.
+    pub fn log(&self, status: Status, message: &str) {
+        let bit = match status {
+            Status::Ok => EVENTS,
+            Status::Warning => WARNING,
+            Status::Discard => DISCARD,
+            Status::Error | Status::Fatal => 0,
+        };
+        if bit != 0 && self.flags.load(Ordering::Relaxed) & bit == 0 {
+            return;
+        }
+        // SAFETY: the logger was checked non-null at fmi2Instantiate; the name lives in self.
+        unsafe { call_logger(self.logger, self.env, self.name.as_ptr(), status, message) }
+    }
+
+    /// fmi2SetDebugLogging: all named categories must be known, else nothing changes.
+    ///
+    /// # Safety
+    /// `categories` must point to `n` C strings (or be null, which is then reported).
+    pub unsafe fn set_debug_logging(
+        &self,
+        on: bool,
+        n: usize,
+        categories: *const sys::fmi2String,
+    ) -> Result<(), String> {
+        let bits = if n == 0 {
+            ALL
+        } else {
+            if categories.is_null() {
+                return Err(format!("categories is NULL but nCategories = {n}"));
+            }
+            let mut bits = 0;
+            for i in 0..n {
+                let p = *categories.add(i);
+                if p.is_null() {
+                    return Err(format!("categories[{i}] is NULL"));
+                }
+                let name = CStr::from_ptr(p).to_string_lossy();
+                bits |= category_bits(&name).ok_or_else(|| {
+                    let known: Vec<&str> = model_description::LOG_CATEGORIES
+                        .iter()
+                        .map(|c| c.0)
+                        .collect();
+                    format!(
+                        "unknown log category \"{name}\" (known: {})",
+                        known.join(", ")
+                    )
+                })?;
+            }
+            bits
+        };
+        if on {
+            self.flags.fetch_or(bits, Ordering::Relaxed);
+        } else {
+            self.flags.fetch_and(!bits, Ordering::Relaxed);
+        }
+        Ok(())
+    }
+}

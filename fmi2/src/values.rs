@@ -1,0 +1,231 @@
+//! The value arrays the layer owns (one per base type, in table order) and the vr -> slot maps.
+
+use model_description::{BaseType, Kind, ScalarVariable, Start};
+
+/// vr -> slot for one base type: a dense table for small value references, else a sorted list.
+#[derive(Clone, Debug)]
+enum Slots {
+    Dense(Vec<u32>),
+    Sparse(Vec<(u32, u32)>),
+}
+
+const NONE: u32 = u32::MAX;
+const DENSE_LIMIT: u32 = 1 << 16;
+
+impl Slots {
+    fn new(vrs: &[u32]) -> Slots {
+        match vrs.iter().max() {
+            Some(&max) if max >= DENSE_LIMIT => {
+                let mut s: Vec<(u32, u32)> = vrs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &vr)| (vr, i as u32))
+                    .collect();
+                s.sort_unstable();
+                Slots::Sparse(s)
+            }
+            max => {
+                let mut d = vec![NONE; max.map_or(0, |m| *m as usize + 1)];
+                for (i, &vr) in vrs.iter().enumerate() {
+                    d[vr as usize] = i as u32;
+                }
+                Slots::Dense(d)
+            }
+        }
+    }
+
+    fn get(&self, vr: u32) -> Option<usize> {
+        match self {
+            Slots::Dense(d) => d
+                .get(vr as usize)
+                .filter(|&&s| s != NONE)
+                .map(|&s| s as usize),
+            Slots::Sparse(s) => s
+                .binary_search_by_key(&vr, |p| p.0)
+                .ok()
+                .map(|i| s[i].1 as usize),
+        }
+    }
+}
+
+/// All variable values of an instance. Models read and write them by value reference; an
+/// unknown value reference is a bug in the model and panics (the layer turns a panic into
+/// fmi2Fatal).
+#[derive(Clone, Debug)]
+pub struct Values {
+    real: Vec<f64>,
+    integer: Vec<i32>,
+    boolean: Vec<bool>,
+    real_slots: Slots,
+    integer_slots: Slots,
+    boolean_slots: Slots,
+}
+
+impl Values {
+    /// Arrays for `vars` holding their start values (0 / false where there is none).
+    pub fn from_table(vars: &[ScalarVariable]) -> Values {
+        let vrs = |t: BaseType| -> Vec<u32> {
+            vars.iter()
+                .filter(|v| v.base_type() == t)
+                .map(|v| v.value_reference)
+                .collect()
+        };
+        let mut values = Values {
+            real: Vec::new(),
+            integer: Vec::new(),
+            boolean: Vec::new(),
+            real_slots: Slots::new(&vrs(BaseType::Real)),
+            integer_slots: Slots::new(&vrs(BaseType::Integer)),
+            boolean_slots: Slots::new(&vrs(BaseType::Boolean)),
+        };
+        for v in vars {
+            match (&v.kind, v.start_value()) {
+                (Kind::Real(_), s) => {
+                    values
+                        .real
+                        .push(if let Some(Start::Real(x)) = s { x } else { 0.0 })
+                }
+                (Kind::Integer(_), s) => values.integer.push(if let Some(Start::Integer(x)) = s {
+                    x
+                } else {
+                    0
+                }),
+                (Kind::Boolean { .. }, s) => {
+                    values.boolean.push(matches!(s, Some(Start::Boolean(true))))
+                }
+            }
+        }
+        values
+    }
+
+    pub fn real_slot(&self, vr: u32) -> Option<usize> {
+        self.real_slots.get(vr)
+    }
+    pub fn integer_slot(&self, vr: u32) -> Option<usize> {
+        self.integer_slots.get(vr)
+    }
+    pub fn boolean_slot(&self, vr: u32) -> Option<usize> {
+        self.boolean_slots.get(vr)
+    }
+
+    fn slot(slot: Option<usize>, t: &str, vr: u32) -> usize {
+        slot.unwrap_or_else(|| panic!("model bug: no {t} variable has value reference {vr}"))
+    }
+
+    pub fn real(&self, vr: u32) -> f64 {
+        self.real[Self::slot(self.real_slot(vr), "Real", vr)]
+    }
+    pub fn set_real(&mut self, vr: u32, x: f64) {
+        let s = Self::slot(self.real_slot(vr), "Real", vr);
+        self.real[s] = x;
+    }
+    pub fn integer(&self, vr: u32) -> i32 {
+        self.integer[Self::slot(self.integer_slot(vr), "Integer", vr)]
+    }
+    pub fn set_integer(&mut self, vr: u32, x: i32) {
+        let s = Self::slot(self.integer_slot(vr), "Integer", vr);
+        self.integer[s] = x;
+    }
+    pub fn boolean(&self, vr: u32) -> bool {
+        self.boolean[Self::slot(self.boolean_slot(vr), "Boolean", vr)]
+    }
+    pub fn set_boolean(&mut self, vr: u32, x: bool) {
+        let s = Self::slot(self.boolean_slot(vr), "Boolean", vr);
+        self.boolean[s] = x;
+    }
+
+    /// Slot range of the Reals with value references `first_vr .. first_vr + n`, which must be
+    /// consecutive in the table (as a vector or a row-major matrix declared in one loop is).
+    fn real_block(&self, first_vr: u32, n: usize) -> std::ops::Range<usize> {
+        let s = Self::slot(self.real_slot(first_vr), "Real", first_vr);
+        for k in 1..n {
+            let vr = first_vr + k as u32;
+            if self.real_slot(vr) != Some(s + k) {
+                panic!("model bug: Real value references {first_vr}..{} are not consecutive table entries (at {vr})", first_vr + n as u32);
+            }
+        }
+        s..s + n
+    }
+
+    /// The `n` Reals with value references `first_vr, first_vr + 1, ...` as a slice.
+    pub fn reals(&self, first_vr: u32, n: usize) -> &[f64] {
+        let r = self.real_block(first_vr, n);
+        &self.real[r]
+    }
+    pub fn reals_mut(&mut self, first_vr: u32, n: usize) -> &mut [f64] {
+        let r = self.real_block(first_vr, n);
+        &mut self.real[r]
+    }
+
+    /// All Reals in table order (the order of Real variables in the table).
+    pub fn real_values(&self) -> &[f64] {
+        &self.real
+    }
+    pub fn integer_values(&self) -> &[i32] {
+        &self.integer
+    }
+    pub fn boolean_values(&self) -> &[bool] {
+        &self.boolean
+    }
+
+    pub(crate) fn arrays_mut(&mut self) -> (&mut Vec<f64>, &mut Vec<i32>, &mut Vec<bool>) {
+        (&mut self.real, &mut self.integer, &mut self.boolean)
+    }
+
+    /// Copies the values (not the maps) of `other`, a Values of the same table.
+    pub(crate) fn copy_from(&mut self, other: &Values) {
+        self.real.copy_from_slice(&other.real);
+        self.integer.copy_from_slice(&other.integer);
+        self.boolean.copy_from_slice(&other.boolean);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> Vec<ScalarVariable> {
+        vec![
+            ScalarVariable::real("a", 7).parameter().start(1.5),
+            ScalarVariable::integer("n", 7).parameter().start(3),
+            ScalarVariable::real("x[1]", 100_000)
+                .initial(model_description::Initial::Exact)
+                .start(2.0),
+            ScalarVariable::real("x[2]", 100_001)
+                .initial(model_description::Initial::Exact)
+                .start(3.0),
+            ScalarVariable::boolean("b", 0).parameter().start(true),
+            ScalarVariable::real("y", 1).output(),
+        ]
+    }
+
+    #[test]
+    fn start_values_by_value_reference_per_type() {
+        let v = Values::from_table(&table());
+        assert_eq!(v.real(7), 1.5);
+        assert_eq!(v.integer(7), 3);
+        assert!(v.boolean(0));
+        assert_eq!(v.real(1), 0.0);
+        assert_eq!(v.reals(100_000, 2), [2.0, 3.0]);
+        assert_eq!(v.real_values(), [1.5, 2.0, 3.0, 0.0]);
+        assert_eq!(v.real_slot(8), None);
+    }
+
+    #[test]
+    fn dense_and_sparse_maps_agree() {
+        let vrs = [5, 0, 9, 3];
+        let (d, s) = (Slots::new(&vrs), Slots::new(&[5, 0, 9, 3, DENSE_LIMIT + 1]));
+        assert!(matches!(d, Slots::Dense(_)) && matches!(s, Slots::Sparse(_)));
+        for vr in 0..12 {
+            assert_eq!(d.get(vr), s.get(vr), "vr {vr}");
+        }
+        assert_eq!(s.get(DENSE_LIMIT + 1), Some(4));
+    }
+
+    #[test]
+    #[should_panic(expected = "not consecutive")]
+    fn non_consecutive_block_panics() {
+        let v = Values::from_table(&table());
+        let _ = v.reals(7, 2);
+    }
+}

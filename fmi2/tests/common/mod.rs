@@ -1,0 +1,465 @@
+//! A first-order lag behind the layer, exported with `export_fmi2!` into the test binary, and a
+//! small host that calls the C functions through raw pointers like an importer would.
+#![allow(dead_code)]
+
+use fmi2_export::model_description::{model_guid, Initial, ModelInfo, ScalarVariable};
+use fmi2_export::sys::*;
+use fmi2_export::{substeps, Model, ModelError, StepOutcome, Values};
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::ptr;
+use std::sync::{Mutex, OnceLock};
+
+pub const U: u32 = 0;
+pub const Y: u32 = 1;
+pub const TAU: u32 = 2;
+pub const Y0: u32 = 3;
+pub const X: u32 = 4;
+pub const YU: u32 = 5;
+pub const INV_TAU: u32 = 6;
+pub const PANIC_AT: u32 = 7;
+pub const DISCARD_ABOVE: u32 = 8;
+/// Integer output: internal sub-steps taken since instantiate/reset (kept outside `values`).
+pub const STEPS: u32 = 0;
+/// Integer fixed parameter with a range.
+pub const MODE: u32 = 1;
+/// Boolean tunable parameter: integrate or hold.
+pub const ENABLED: u32 = 0;
+
+pub const MAX_DT: f64 = 0.01;
+
+pub fn table() -> Vec<ScalarVariable> {
+    vec![
+        ScalarVariable::real("u", U).input().start(0.0),
+        ScalarVariable::real("y", Y)
+            .output()
+            .depends_on::<&str>(&[])
+            .initially_depends_on(&["y0"]),
+        ScalarVariable::real("tau", TAU)
+            .tunable_parameter()
+            .start(0.5)
+            .min(1e-6),
+        ScalarVariable::real("y0", Y0).parameter().start(0.0),
+        ScalarVariable::real("x", X),
+        ScalarVariable::real("yu", YU).output().depends_on(&["u"]),
+        ScalarVariable::real("inv_tau", INV_TAU).calculated_parameter(),
+        ScalarVariable::real("panic_at", PANIC_AT)
+            .tunable_parameter()
+            .start(-1.0),
+        ScalarVariable::real("discard_above", DISCARD_ABOVE)
+            .tunable_parameter()
+            .start(f64::INFINITY),
+        ScalarVariable::integer("steps", STEPS)
+            .output()
+            .variability(fmi2_export::model_description::Variability::Discrete),
+        ScalarVariable::integer("mode", MODE)
+            .parameter()
+            .start(1)
+            .min(0)
+            .max(2),
+        ScalarVariable::boolean("enabled", ENABLED)
+            .tunable_parameter()
+            .start(true),
+        ScalarVariable::real("x_guess", 9)
+            .initial(Initial::Approx)
+            .start(0.0),
+    ]
+}
+
+pub fn info() -> ModelInfo {
+    ModelInfo::new("Lag", "lag")
+}
+
+pub fn lag_guid() -> &'static str {
+    static G: OnceLock<String> = OnceLock::new();
+    G.get_or_init(|| model_guid(&info(), &table(), &[b"lag"]).unwrap())
+}
+
+/// dx/dt = (u - x) / tau, explicit Euler sub-steps of at most MAX_DT; y = x, yu = u + y.
+pub struct Lag {
+    vars: Vec<ScalarVariable>,
+    guid: String,
+    steps: u64,
+    inv_tau: f64,
+    pub resources: Option<PathBuf>,
+}
+
+impl Model for Lag {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
+        if let Some(p) = resources {
+            if !p.is_dir() {
+                return Err(format!("resources folder {} does not exist", p.display()).into());
+            }
+        }
+        Ok(Lag {
+            vars: table(),
+            guid: lag_guid().to_string(),
+            steps: 0,
+            inv_tau: f64::NAN,
+            resources: resources.map(Path::to_path_buf),
+        })
+    }
+    fn variables(&self) -> &[ScalarVariable] {
+        &self.vars
+    }
+    fn guid(&self) -> &str {
+        &self.guid
+    }
+    fn parameters_changed(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        self.inv_tau = 1.0 / v.real(TAU);
+        Ok(())
+    }
+    fn initialize(&mut self, _t: f64, v: &mut Values) -> Result<(), ModelError> {
+        v.set_real(X, v.real(Y0));
+        Ok(())
+    }
+    fn calculate_values(&mut self, _t: f64, v: &mut Values) -> Result<(), ModelError> {
+        v.set_real(Y, v.real(X));
+        v.set_real(YU, v.real(U) + v.real(X));
+        v.set_real(INV_TAU, self.inv_tau);
+        v.set_integer(STEPS, self.steps as i32);
+        Ok(())
+    }
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        let u = v.real(U);
+        if u < -1e6 {
+            return Err(format!("input u = {u} below -1e6 (100% out of range)").into());
+        }
+        let panic_at = v.real(PANIC_AT);
+        if panic_at >= 0.0 && t + h > panic_at {
+            panic!("test panic at t = {t}");
+        }
+        let mut x = v.real(X);
+        let clipped = u.min(1e3);
+        if v.boolean(ENABLED) {
+            for (_, dt) in substeps(t, h, MAX_DT) {
+                x += dt * (clipped - x) * self.inv_tau;
+                self.steps += 1;
+            }
+        }
+        if x.abs() > v.real(DISCARD_ABOVE) {
+            return Ok(StepOutcome::Discard {
+                reason: format!("|x| = {x} above the limit"),
+                terminate: false,
+            });
+        }
+        v.set_real(X, x);
+        if u > 1e3 {
+            return Ok(StepOutcome::Warning(format!("u = {u} clipped to 1000")));
+        }
+        Ok(StepOutcome::Ok)
+    }
+    fn save_state(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.steps.to_le_bytes());
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let b: [u8; 8] = bytes
+            .try_into()
+            .map_err(|_| format!("Lag state must be 8 bytes, got {}", bytes.len()))?;
+        self.steps = u64::from_le_bytes(b);
+        Ok(())
+    }
+}
+
+fmi2_export::export_fmi2!(Lag);
+
+/// The same model under another GUID, reached through `fmi2_export::shim` directly (a second
+/// `export_fmi2!` would clash with the first's symbols).
+pub struct OtherLag(Lag);
+
+impl Model for OtherLag {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
+        let mut l = Lag::instantiate(resources)?;
+        l.guid = "{other}".into();
+        Ok(OtherLag(l))
+    }
+    fn variables(&self) -> &[ScalarVariable] {
+        self.0.variables()
+    }
+    fn guid(&self) -> &str {
+        self.0.guid()
+    }
+    fn calculate_values(&mut self, t: f64, v: &mut Values) -> Result<(), ModelError> {
+        self.0.calculate_values(t, v)
+    }
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        self.0.do_step(v, t, h)
+    }
+}
+
+/// One logged message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Msg {
+    pub env: usize,
+    pub instance: String,
+    pub status: fmi2Status,
+    pub category: String,
+    pub format: String,
+    pub text: String,
+}
+
+/// What the logger receives; its address is the componentEnvironment.
+#[derive(Default)]
+pub struct Sink {
+    pub messages: Mutex<Vec<Msg>>,
+    /// When set, the logger calls fmi2GetReal on this component and records the status
+    /// (re-entrancy check).
+    pub reenter: Mutex<Option<(usize, Vec<fmi2Status>)>>,
+}
+
+// A non-variadic function with the logger's fixed arguments plus one `const char*`: called
+// through the variadic pointer type, the first variadic argument arrives where `text` is read.
+// That holds for the SysV x86-64, AAPCS64 (Linux) and Win64 conventions; Apple arm64 passes
+// variadic arguments on the stack, hence the cfg on the test files.
+unsafe extern "C" fn record(
+    env: *mut c_void,
+    name: *const c_char,
+    status: fmi2Status,
+    cat: *const c_char,
+    fmt: *const c_char,
+    text: *const c_char,
+) {
+    let s = |p: *const c_char| {
+        if p.is_null() {
+            "<NULL>".to_string()
+        } else {
+            CStr::from_ptr(p).to_string_lossy().into_owned()
+        }
+    };
+    let sink = &*(env as *const Sink);
+    sink.messages.lock().unwrap().push(Msg {
+        env: env as usize,
+        instance: s(name),
+        status,
+        category: s(cat),
+        format: s(fmt),
+        text: s(text),
+    });
+    if let Some((c, statuses)) = sink.reenter.lock().unwrap().as_mut() {
+        let mut out = 0.0;
+        statuses.push(fmi2GetReal(*c as fmi2Component, &Y, 1, &mut out));
+    }
+}
+
+pub fn logger() -> fmi2CallbackLogger {
+    type Fixed = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        fmi2Status,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    // SAFETY: see `record`.
+    Some(unsafe {
+        std::mem::transmute::<
+            Fixed,
+            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+        >(record as Fixed)
+    })
+}
+
+pub fn callbacks(sink: &Sink) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: sink as *const Sink as *mut c_void,
+    }
+}
+
+pub const OK: fmi2Status = fmi2Status_fmi2OK;
+pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
+pub const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+pub const ERROR: fmi2Status = fmi2Status_fmi2Error;
+pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
+
+/// An instance plus its logger sink; frees the instance on drop.
+pub struct Fmu {
+    pub c: fmi2Component,
+    pub sink: Box<Sink>,
+    pub callbacks: Box<fmi2CallbackFunctions>,
+}
+
+// The tests move instances to other threads; the layer serialises calls per instance.
+unsafe impl Send for Fmu {}
+
+impl Fmu {
+    pub fn try_new(
+        name: &str,
+        guid: &str,
+        resources: Option<&str>,
+        logging_on: bool,
+    ) -> (Option<Fmu>, Vec<Msg>) {
+        let sink = Box::<Sink>::default();
+        let callbacks = Box::new(callbacks(&sink));
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        let res = resources.map(|r| CString::new(r).unwrap());
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                res.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
+                &*callbacks,
+                0,
+                logging_on as fmi2Boolean,
+            )
+        };
+        let msgs = sink.messages.lock().unwrap().clone();
+        if c.is_null() {
+            (None, msgs)
+        } else {
+            (Some(Fmu { c, sink, callbacks }), msgs)
+        }
+    }
+
+    pub fn new(name: &str) -> Fmu {
+        Self::try_new(name, lag_guid(), None, false)
+            .0
+            .expect("instantiate")
+    }
+
+    /// Instantiated, experiment from 0 without stop time, initialised.
+    pub fn initialized(name: &str) -> Fmu {
+        let f = Fmu::new(name);
+        assert_eq!(f.setup(0.0, None), OK);
+        assert_eq!(f.enter_init(), OK);
+        assert_eq!(f.exit_init(), OK);
+        f
+    }
+
+    pub fn messages(&self) -> Vec<Msg> {
+        self.sink.messages.lock().unwrap().clone()
+    }
+    pub fn clear(&self) {
+        self.sink.messages.lock().unwrap().clear();
+    }
+    /// Texts of the messages logged with `status`.
+    pub fn texts(&self, status: fmi2Status) -> Vec<String> {
+        self.messages()
+            .into_iter()
+            .filter(|m| m.status == status)
+            .map(|m| m.text)
+            .collect()
+    }
+    pub fn last_error(&self) -> String {
+        self.texts(ERROR).pop().unwrap_or_default()
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        unsafe {
+            fmi2SetupExperiment(
+                self.c,
+                0,
+                0.0,
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { fmi2EnterInitializationMode(self.c) }
+    }
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { fmi2ExitInitializationMode(self.c) }
+    }
+    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { fmi2DoStep(self.c, t, h, 1) }
+    }
+    pub fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![-12345.0; vrs.len()];
+        let s = unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    pub fn get_real(&self, vr: u32) -> f64 {
+        let (s, v) = self.get_reals(&[vr]);
+        assert_eq!(s, OK, "fmi2GetReal({vr}): {:?}", self.messages());
+        v[0]
+    }
+    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {
+        self.set_reals(&[vr], &[x])
+    }
+    pub fn get_integer(&self, vr: u32) -> (fmi2Status, i32) {
+        let mut out = -1;
+        let s = unsafe { fmi2GetInteger(self.c, &vr, 1, &mut out) };
+        (s, out)
+    }
+    pub fn set_integer(&self, vr: u32, x: i32) -> fmi2Status {
+        unsafe { fmi2SetInteger(self.c, &vr, 1, &x) }
+    }
+    pub fn get_boolean(&self, vr: u32) -> (fmi2Status, fmi2Boolean) {
+        let mut out = -1;
+        let s = unsafe { fmi2GetBoolean(self.c, &vr, 1, &mut out) };
+        (s, out)
+    }
+    pub fn set_boolean(&self, vr: u32, x: fmi2Boolean) -> fmi2Status {
+        unsafe { fmi2SetBoolean(self.c, &vr, 1, &x) }
+    }
+    /// All Real values that are readable (every Real of the table), as bits.
+    pub fn all_bits(&self) -> Vec<u64> {
+        let vrs: Vec<u32> = (0..10).collect();
+        let (s, v) = self.get_reals(&vrs);
+        assert_eq!(s, OK, "{:?}", self.messages());
+        let (si, steps) = self.get_integer(STEPS);
+        assert_eq!(si, OK);
+        v.iter()
+            .map(|x| x.to_bits())
+            .chain([steps as u64])
+            .collect()
+    }
+    pub fn get_state(&self) -> fmi2FMUstate {
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(
+            unsafe { fmi2GetFMUstate(self.c, &mut s) },
+            OK,
+            "{:?}",
+            self.messages()
+        );
+        s
+    }
+    pub fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(
+            unsafe { fmi2SerializedFMUstateSize(self.c, state, &mut n) },
+            OK
+        );
+        let mut b = vec![0u8; n];
+        assert_eq!(
+            unsafe { fmi2SerializeFMUstate(self.c, state, b.as_mut_ptr().cast(), n) },
+            OK
+        );
+        b
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        let st =
+            unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
+        (st, s)
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) }
+    }
+}
+
+/// Steps `f` from `t0` by `n` steps of `h` (t = t0 + k h), asserting OK; returns all bits after
+/// each step.
+pub fn run(f: &Fmu, t0: f64, h: f64, n: usize) -> Vec<Vec<u64>> {
+    (0..n)
+        .map(|k| {
+            let t = t0 + k as f64 * h;
+            assert_eq!(f.step(t, h), OK, "step at {t}: {:?}", f.messages());
+            f.all_bits()
+        })
+        .collect()
+}

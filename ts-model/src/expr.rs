@@ -180,11 +180,121 @@ enum Op {
     Bin(Bin),
 }
 
+/// What `eval` runs: `Op`s with the top of stack in a register, the four arithmetic operators
+/// dispatched directly, a constant or variable right operand fused into its operator
+/// (`x * 2` is `Var(x), MulC(2)`), and `f(var)` fused and computed once per evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ins {
+    Const(f64),
+    Var(usize),
+    Neg,
+    Un(Un),
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Bin(Bin),
+    AddC(f64),
+    SubC(f64),
+    MulC(f64),
+    DivC(f64),
+    BinC(Bin, f64),
+    AddV(usize),
+    SubV(usize),
+    MulV(usize),
+    DivV(usize),
+    BinV(Bin, usize),
+    /// Push f(values[k]); with a slot, also keep it for the later `Load`s of the same f(var).
+    UnV(Un, usize),
+    UnVStore(Un, usize, usize),
+    Load(usize),
+}
+
+/// Cache slots for repeated `f(var)` terms (sin(x2) three times in (59)'s f2).
+const CACHE_SIZE: usize = 8;
+
+/// Fuse and specialise a checked postfix program (same stack effect, never deeper).
+fn lower(ops: &[Op]) -> Vec<Ins> {
+    // f(var) terms that occur more than once get a cache slot: (f, k, slot, seen yet).
+    let mut repeated: Vec<(Un, usize, usize, bool)> = Vec::new();
+    let mut once: Vec<(Un, usize)> = Vec::new();
+    for w in ops.windows(2) {
+        if let [Op::Var(k), Op::Un(f)] = *w {
+            if f == Un::Neg || repeated.iter().any(|r| (r.0, r.1) == (f, k)) {
+                continue;
+            }
+            if once.contains(&(f, k)) {
+                if repeated.len() < CACHE_SIZE {
+                    repeated.push((f, k, repeated.len(), false));
+                }
+            } else {
+                once.push((f, k));
+            }
+        }
+    }
+    let mut code: Vec<Ins> = Vec::with_capacity(ops.len());
+    for op in ops {
+        let ins = match *op {
+            Op::Const(c) => Ins::Const(c),
+            Op::Var(k) => Ins::Var(k),
+            Op::Un(Un::Neg) => Ins::Neg,
+            Op::Un(f) => match code.last().copied() {
+                Some(Ins::Var(k)) => {
+                    code.pop();
+                    match repeated.iter_mut().find(|r| (r.0, r.1) == (f, k)) {
+                        Some(r) if r.3 => Ins::Load(r.2),
+                        Some(r) => {
+                            r.3 = true;
+                            Ins::UnVStore(f, k, r.2)
+                        }
+                        None => Ins::UnV(f, k),
+                    }
+                }
+                _ => Ins::Un(f),
+            },
+            Op::Bin(f) => match code.last().copied() {
+                // The right operand is exactly the value just pushed: fuse it.
+                Some(Ins::Const(c)) => {
+                    code.pop();
+                    match f {
+                        Bin::Add => Ins::AddC(c),
+                        Bin::Sub => Ins::SubC(c),
+                        Bin::Mul => Ins::MulC(c),
+                        Bin::Div => Ins::DivC(c),
+                        _ => Ins::BinC(f, c),
+                    }
+                }
+                Some(Ins::Var(k)) => {
+                    code.pop();
+                    match f {
+                        Bin::Add => Ins::AddV(k),
+                        Bin::Sub => Ins::SubV(k),
+                        Bin::Mul => Ins::MulV(k),
+                        Bin::Div => Ins::DivV(k),
+                        _ => Ins::BinV(f, k),
+                    }
+                }
+                _ => match f {
+                    Bin::Add => Ins::Add,
+                    Bin::Sub => Ins::Sub,
+                    Bin::Mul => Ins::Mul,
+                    Bin::Div => Ins::Div,
+                    _ => Ins::Bin(f),
+                },
+            },
+        };
+        code.push(ins);
+    }
+    code
+}
+
 /// A compiled expression over a fixed list of variable names.
 #[derive(Clone)]
 pub struct Expr {
     source: String,
+    /// The folded postfix program (for introspection) and its fused form that `eval` runs.
     ops: Vec<Op>,
+    code: Vec<Ins>,
     names: Vec<String>,
     /// Indices (into `names`) of the variables the expression reads, sorted, unique.
     used: Vec<usize>,
@@ -248,6 +358,7 @@ impl Expr {
         used.dedup();
         Ok(Expr {
             source: source.to_string(),
+            code: lower(&p.ops),
             ops: p.ops,
             names: vars.iter().map(|s| s.to_string()).collect(),
             used,
@@ -259,28 +370,78 @@ impl Expr {
     ///
     /// Allocation-free. A variable without a value (`values` too short) reads as NaN.
     pub fn eval(&self, values: &[f64]) -> f64 {
+        // Top of stack lives in `top`; `stack[..sp]` holds the values below it. `stack_depth`
+        // proved at parse time that sp < STACK_SIZE and that every operator finds its
+        // operands, so the indexing below cannot fail.
         let mut stack = [0.0f64; STACK_SIZE];
         let mut sp = 0usize;
-        // `stack_depth` proved at parse time that sp stays in 1..=STACK_SIZE and every
-        // operator finds its operands, so the indexing below cannot fail.
-        for op in &self.ops {
-            match *op {
-                Op::Const(c) => {
-                    stack[sp] = c;
+        let mut top = f64::NAN;
+        let mut cache = [0.0f64; CACHE_SIZE];
+        let var = |k: usize| values.get(k).copied().unwrap_or(f64::NAN);
+        for ins in &self.code {
+            match *ins {
+                Ins::Const(c) => {
+                    stack[sp] = top;
                     sp += 1;
+                    top = c;
                 }
-                Op::Var(k) => {
-                    stack[sp] = values.get(k).copied().unwrap_or(f64::NAN);
+                Ins::Var(k) => {
+                    stack[sp] = top;
                     sp += 1;
+                    top = var(k);
                 }
-                Op::Un(f) => stack[sp - 1] = f.apply(stack[sp - 1]),
-                Op::Bin(f) => {
+                Ins::Neg => top = -top,
+                Ins::Un(f) => top = f.apply(top),
+                Ins::Add => {
                     sp -= 1;
-                    stack[sp - 1] = f.apply(stack[sp - 1], stack[sp]);
+                    top += stack[sp];
+                }
+                Ins::Sub => {
+                    sp -= 1;
+                    top = stack[sp] - top;
+                }
+                Ins::Mul => {
+                    sp -= 1;
+                    top *= stack[sp];
+                }
+                Ins::Div => {
+                    sp -= 1;
+                    top = stack[sp] / top;
+                }
+                Ins::Bin(f) => {
+                    sp -= 1;
+                    top = f.apply(stack[sp], top);
+                }
+                Ins::AddC(c) => top += c,
+                Ins::SubC(c) => top -= c,
+                Ins::MulC(c) => top *= c,
+                Ins::DivC(c) => top /= c,
+                Ins::BinC(f, c) => top = f.apply(top, c),
+                Ins::AddV(k) => top += var(k),
+                Ins::SubV(k) => top -= var(k),
+                Ins::MulV(k) => top *= var(k),
+                Ins::DivV(k) => top /= var(k),
+                Ins::BinV(f, k) => top = f.apply(top, var(k)),
+                Ins::UnV(f, k) => {
+                    stack[sp] = top;
+                    sp += 1;
+                    top = f.apply(var(k));
+                }
+                // `lower` emits each slot's store before its loads (the program is straight-line).
+                Ins::UnVStore(f, k, slot) => {
+                    stack[sp] = top;
+                    sp += 1;
+                    top = f.apply(var(k));
+                    cache[slot] = top;
+                }
+                Ins::Load(slot) => {
+                    stack[sp] = top;
+                    sp += 1;
+                    top = cache[slot];
                 }
             }
         }
-        stack[0]
+        top
     }
 
     pub fn source(&self) -> &str {
@@ -310,9 +471,9 @@ impl Expr {
         }
     }
 
-    /// Instructions in the compiled program (after folding).
+    /// Instructions `eval` runs (after constant folding and operand fusion).
     pub fn program_len(&self) -> usize {
-        self.ops.len()
+        self.code.len()
     }
 
     /// Evaluation stack slots the program needs (at most [`STACK_SIZE`]).
@@ -734,9 +895,9 @@ mod tests {
 
     #[test]
     fn folding_keeps_variable_parts() {
-        // (1+2) folds, x * 3 stays: Var, Const, Mul.
+        // (1+2) folds, x * 3 stays: Var, MulC(3) after fusion.
         let e = Expr::parse("x * (1 + 2)", &["x"]).unwrap();
-        assert_eq!(e.program_len(), 3);
+        assert_eq!(e.program_len(), 2);
         assert_eq!(e.eval(&[2.0]), 6.0);
     }
 
@@ -745,6 +906,26 @@ mod tests {
         let e = Expr::parse("max(a, b, c, a, b, c, a)", &["a", "b", "c"]).unwrap();
         assert_eq!(e.stack_depth(), 2);
         assert_eq!(e.eval(&[1.0, 5.0, 3.0]), 5.0);
+    }
+
+    #[test]
+    fn repeated_function_of_a_variable_is_computed_once() {
+        let e = Expr::parse("sin(x) * u - sin(x) + sin(x) / 2 + cos(x)", &["x", "u"]).unwrap();
+        let stores = e
+            .code
+            .iter()
+            .filter(|i| matches!(i, Ins::UnVStore(Un::Sin, 0, _)))
+            .count();
+        let loads = e.code.iter().filter(|i| matches!(i, Ins::Load(_))).count();
+        let once = e
+            .code
+            .iter()
+            .filter(|i| matches!(i, Ins::UnV(Un::Cos, 0)))
+            .count();
+        assert_eq!((stores, loads, once), (1, 2, 1));
+        let (x, u) = (0.3f64, 2.0);
+        let want = x.sin() * u - x.sin() + x.sin() / 2.0 + x.cos();
+        assert_eq!(e.eval(&[x, u]), want);
     }
 
     #[test]

@@ -256,3 +256,60 @@ fn random_strings_never_panic() {
     // The generator must exercise the success path too, not only errors.
     assert!(compiled > 100, "only {compiled} strings compiled");
 }
+
+/// Random expressions with their value computed alongside by direct f64 arithmetic in the same
+/// order: compiled evaluation (folding, operand fusion, register top) must agree bit for bit.
+#[test]
+fn random_expressions_match_direct_evaluation() {
+    struct Gen(u64);
+    impl Gen {
+        fn next(&mut self, n: u64) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0 % n
+        }
+        fn expr(&mut self, depth: u32, x: f64, y: f64) -> (String, f64) {
+            if depth == 0 || self.next(4) == 0 {
+                return match self.next(4) {
+                    0 => ("x".into(), x),
+                    1 => ("y".into(), y),
+                    2 => ("2.5".into(), 2.5),
+                    _ => ("0.75".into(), 0.75),
+                };
+            }
+            let (a, va) = self.expr(depth - 1, x, y);
+            let (b, vb) = self.expr(depth - 1, x, y);
+            match self.next(9) {
+                0 => (format!("({a} + {b})"), va + vb),
+                1 => (format!("({a} - {b})"), va - vb),
+                2 => (format!("({a} * {b})"), va * vb),
+                3 => (format!("({a} / {b})"), va / vb),
+                4 => (format!("atan2({a}, {b})"), va.atan2(vb)),
+                5 => (format!("pow({a}, {b})"), va.powf(vb)),
+                6 => (format!("-({a})"), -va),
+                7 => (format!("sin({a})"), va.sin()),
+                // Expr's max propagates NaN (f64::max would drop it).
+                _ => {
+                    let m = if va.is_nan() || vb.is_nan() {
+                        f64::NAN
+                    } else {
+                        va.max(vb)
+                    };
+                    (format!("max({a}, {b})"), m)
+                }
+            }
+        }
+    }
+    let mut g = Gen(0x2545_f491_4f6c_dd1d);
+    for case in 0..3000 {
+        let (x, y) = (0.7 + case as f64 * 1e-3, -1.3);
+        let (src, want) = g.expr(5, x, y);
+        let e = Expr::parse(&src, &["x", "y"]).unwrap_or_else(|e| panic!("{e}"));
+        let got = e.eval(&[x, y]);
+        assert!(
+            got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+            "{src}: {got} vs {want}"
+        );
+    }
+}

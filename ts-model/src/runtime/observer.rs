@@ -397,14 +397,14 @@ impl ObserverController {
                 requirement: "finite and > 0",
             });
         }
-        if p.injection == Injection::BoundaryLayer && !(p.eps.is_finite() && p.eps > 0.0) {
+        if !(p.eps.is_finite() && p.eps > 0.0) {
             return Err(ParamError::Range {
                 name: "eps",
                 value: p.eps,
                 requirement: "finite and > 0",
             });
         }
-        if !(p.max_norm > 0.0) {
+        if p.max_norm.is_nan() || p.max_norm <= 0.0 {
             return Err(ParamError::Range {
                 name: "max_norm",
                 value: p.max_norm,
@@ -470,8 +470,19 @@ impl ObserverController {
                     .sum();
             }
         }
-        // Accepted: commit (same lengths, so clone_from reuses the buffers).
-        self.active.clone_from(&self.params);
+        // Accepted: commit field by field (derived clone_from would reallocate; Vec::clone_from
+        // with equal lengths reuses the buffers).
+        let (a, p) = (&mut self.active, &self.params);
+        a.g1.clone_from(&p.g1);
+        a.g2.clone_from(&p.g2);
+        a.k.clone_from(&p.k);
+        a.p21.clone_from(&p.p21);
+        (a.alpha, a.injection, a.dt, a.eps, a.max_norm) =
+            (p.alpha, p.injection, p.dt, p.eps, p.max_norm);
+        debug_assert_eq!(
+            self.active, self.params,
+            "a field is missing from the commit"
+        );
         self.mbar.copy_from_slice(&self.scratch_m);
         self.vecs.copy_from_slice(&self.scratch_v);
         self.mu.copy_from_slice(&self.scratch_w);

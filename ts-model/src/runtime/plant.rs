@@ -1,8 +1,8 @@
 //! The nonlinear plant (1): x' = f(x, u) + R xi(x, u), y = C x, integrated by classic RK4.
 //!
-//! Accuracy: RK4 with fixed sub-steps dt is 4th order, the global error over a fixed horizon
-//! scales as dt^4 (measured in tests/runtime_plant.rs: halving dt divides the error by ~16; for
-//! the paper's closed loop at dt = 1e-4 it is ~1e-13, far below every other error in the loop).
+//! Accuracy: RK4 with fixed sub-steps dt is 4th order; the global error over a fixed horizon
+//! is ~ C dt^4. Measured on the paper's plant under ZOH feedback over 1 s (tests/runtime_plant.rs):
+//! halving dt divides the error by 15-16, C ~ 2e2, so the default dt = 1e-4 gives ~2e-14.
 //! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
 
 use super::linalg::{mat_vec_add, norm};

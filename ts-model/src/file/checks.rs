@@ -11,6 +11,9 @@ pub const MEMBERSHIP_TOL: f64 = 1e-9;
 /// Output box sampled for the memberships when the file has no `[region]`.
 pub const DEFAULT_Y_BOX: [f64; 2] = [-10.0, 10.0];
 
+/// Largest n_y whose default y grid stays near 1e5 points.
+const MAX_DEFAULT_NY: usize = 16;
+
 pub(super) fn check(m: &TsModel) -> Result<(), Bad> {
     c_full_row_rank(&m.c)?;
     hurwitz(&m.design.a_s, "design.As")?;
@@ -69,8 +72,17 @@ fn partition_of_unity(m: &TsModel) -> Result<(), Bad> {
     let mut first_bad: Option<Bad> = None;
     let (where_, axes, points, through_c) = match &m.region {
         Some(r) => ("on region.x".to_string(), r.x.clone(), r.points, true),
+        None if ny > MAX_DEFAULT_NY => {
+            return bad(
+                "region",
+                format!(
+                    "required to check the memberships of a model with n_y = {ny} > \
+                     {MAX_DEFAULT_NY} outputs (the default y grid would be too large)"
+                ),
+            )
+        }
         None => {
-            // At most ~1e5 samples whatever n_y is.
+            // At most ~1e5 samples (2 per axis at n_y = 16).
             let p = ((1e5f64).powf(1.0 / ny as f64).floor() as usize).clamp(2, 201);
             let txt = format!(
                 "on y in [{}, {}] (no [region] given)",
@@ -91,12 +103,12 @@ fn partition_of_unity(m: &TsModel) -> Result<(), Bad> {
         }
         m.premise_into(&y, &mut z);
         m.memberships_into(&z, &mut h);
-        let at = format!("at z = {} (y = {}) {where_}", fmt_vec(&z), fmt_vec(&y));
+        let at = || format!("at z = {} (y = {}) {where_}", fmt_vec(&z), fmt_vec(&y));
         for (i, hi) in h.iter().enumerate() {
             if !(-MEMBERSHIP_TOL..=1.0 + MEMBERSHIP_TOL).contains(hi) {
                 first_bad = Some(Bad {
                     field: format!("rules[{i}].membership"),
-                    message: format!("h = {hi} {at}: memberships must stay in [0, 1] (2)"),
+                    message: format!("h = {hi} {}: memberships must stay in [0, 1] (2)", at()),
                 });
                 return;
             }
@@ -106,8 +118,10 @@ fn partition_of_unity(m: &TsModel) -> Result<(), Bad> {
             first_bad = Some(Bad {
                 field: "rules".into(),
                 message: format!(
-                    "memberships sum to {sum} (off by {:.3e}) {at}, expected 1 (tolerance {MEMBERSHIP_TOL:e}) (2)",
-                    sum - 1.0
+                    "memberships sum to {sum} (off by {:.3e}) {}, expected 1 \
+                     (tolerance {MEMBERSHIP_TOL:e}) (2)",
+                    sum - 1.0,
+                    at()
                 ),
             });
         }

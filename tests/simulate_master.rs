@@ -4,7 +4,7 @@
 #[allow(dead_code)]
 #[path = "../src/atomic.rs"]
 mod atomic;
-#[allow(dead_code)]
+#[allow(dead_code, unused_imports)]
 #[path = "../src/simulate/mod.rs"]
 mod simulate;
 
@@ -18,7 +18,10 @@ type Log = Rc<RefCell<Vec<String>>>;
 
 fn vars(inputs: &[(&str, u32)], outputs: &[(&str, u32)]) -> Variables {
     let own = |v: &[(&str, u32)]| v.iter().map(|(n, r)| (n.to_string(), *r)).collect();
-    Variables { inputs: own(inputs), outputs: own(outputs) }
+    Variables {
+        inputs: own(inputs),
+        outputs: own(outputs),
+    }
 }
 
 /// x_{k+1} = x_k + h u; outputs y[1] = x[1] = x. vr 0: u[1], 1: y[1], 2: x[1].
@@ -155,7 +158,12 @@ fn pair(d: f64) -> (Integrator, Latch, Log) {
 }
 
 fn opts(step: f64, stop: f64, coupling: Coupling) -> SimOptions {
-    SimOptions { step, stop, coupling, ..SimOptions::default() }
+    SimOptions {
+        step,
+        stop,
+        coupling,
+        ..SimOptions::default()
+    }
 }
 
 /// The documented step size of step k: t_{k+1} - t_k with t_k = k h (not h itself).
@@ -230,15 +238,42 @@ fn order_of_calls_is_the_documented_one() {
         let v = log.borrow().clone();
         v
     };
-    let start = ["plant.init", "controller.init", "controller.set", "plant.set"];
+    let start = [
+        "plant.init",
+        "controller.init",
+        "controller.set",
+        "plant.set",
+    ];
     let gs = seq(Coupling::GaussSeidel);
-    let step_gs = ["plant.do_step", "controller.set", "controller.do_step", "plant.set"];
+    let step_gs = [
+        "plant.do_step",
+        "controller.set",
+        "controller.do_step",
+        "plant.set",
+    ];
     let end = ["plant.terminate", "controller.terminate"];
-    let expect: Vec<&str> = start.iter().chain(&step_gs).chain(&step_gs).chain(&end).copied().collect();
+    let expect: Vec<&str> = start
+        .iter()
+        .chain(&step_gs)
+        .chain(&step_gs)
+        .chain(&end)
+        .copied()
+        .collect();
     assert_eq!(gs, expect);
     let jac = seq(Coupling::Jacobi);
-    let step_j = ["plant.do_step", "controller.do_step", "controller.set", "plant.set"];
-    let expect: Vec<&str> = start.iter().chain(&step_j).chain(&step_j).chain(&end).copied().collect();
+    let step_j = [
+        "plant.do_step",
+        "controller.do_step",
+        "controller.set",
+        "plant.set",
+    ];
+    let expect: Vec<&str> = start
+        .iter()
+        .chain(&step_j)
+        .chain(&step_j)
+        .chain(&end)
+        .copied()
+        .collect();
     assert_eq!(jac, expect);
 }
 
@@ -269,7 +304,13 @@ fn grid_ends_exactly_at_stop() {
     // 0.3 / 0.1 = 2.9999999999999996 counts as 3 steps, not 4.
     assert_eq!(grid(0.1, 0.3).unwrap(), [0.0, 0.1, 0.2, 0.3]);
     assert_eq!(grid(1.0, 0.5).unwrap(), [0.0, 0.5]);
-    for (h, stop) in [(0.0, 1.0), (-1e-3, 1.0), (f64::NAN, 1.0), (1e-3, 0.0), (1e-3, f64::INFINITY)] {
+    for (h, stop) in [
+        (0.0, 1.0),
+        (-1e-3, 1.0),
+        (f64::NAN, 1.0),
+        (1e-3, 0.0),
+        (1e-3, f64::INFINITY),
+    ] {
         assert!(grid(h, stop).is_err(), "h = {h}, stop = {stop}");
     }
     let e = grid(0.0, 1.0).unwrap_err().to_string();
@@ -280,13 +321,25 @@ fn grid_ends_exactly_at_stop() {
 fn a_missing_coupling_variable_is_named() {
     let (mut p, mut c, _) = pair(0.0);
     c.vars = vars(&[("y[1]", 0), ("y[2]", 3)], &[("u[1]", 1), ("x_hat[1]", 2)]);
-    let e = format!("{:#}", run(&mut p, &mut c, &SimOptions::default()).unwrap_err());
-    assert!(e.contains("`y[2]`") && e.contains("controller FMU mem") && e.contains("plant FMU mem"), "{e}");
-    assert!(e.contains("y[1], x[1]"), "lists the outputs that exist: {e}");
+    let e = format!(
+        "{:#}",
+        run(&mut p, &mut c, &SimOptions::default()).unwrap_err()
+    );
+    assert!(
+        e.contains("`y[2]`") && e.contains("controller FMU mem") && e.contains("plant FMU mem"),
+        "{e}"
+    );
+    assert!(
+        e.contains("y[1], x[1]"),
+        "lists the outputs that exist: {e}"
+    );
 
     let (mut p, mut c, _) = pair(0.0);
     p.vars = vars(&[("u[1]", 0), ("w[1]", 5)], &[("y[1]", 1), ("x[1]", 2)]);
-    let e = format!("{:#}", run(&mut p, &mut c, &SimOptions::default()).unwrap_err());
+    let e = format!(
+        "{:#}",
+        run(&mut p, &mut c, &SimOptions::default()).unwrap_err()
+    );
     assert!(e.contains("`w[1]`") && e.contains("input"), "{e}");
 }
 
@@ -296,7 +349,10 @@ fn a_failing_step_names_the_fmu_the_function_and_t() {
     let (mut p, mut c, log) = pair(0.0);
     let t_fail = 3.0 * h;
     c.fail_at = Some(t_fail);
-    let e = format!("{:#}", run(&mut p, &mut c, &opts(h, 1.0, Coupling::GaussSeidel)).unwrap_err());
+    let e = format!(
+        "{:#}",
+        run(&mut p, &mut c, &opts(h, 1.0, Coupling::GaussSeidel)).unwrap_err()
+    );
     assert!(e.contains("controller FMU mem"), "{e}");
     assert!(e.contains("fmi2DoStep"), "{e}");
     assert!(e.contains(&format!("t = {t_fail}")), "{e}");

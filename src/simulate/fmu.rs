@@ -32,10 +32,18 @@ impl Fmu {
             .map_err(|e| anyhow!("{label}: not a readable FMI 2.0 FMU: {e}"))?;
         let md = import.model_description();
         if md.co_simulation.is_none() {
-            bail!("{label}: model `{}` has no CoSimulation interface", md.model_name);
+            bail!(
+                "{label}: model `{}` has no CoSimulation interface",
+                md.model_name
+            );
         }
         let vars = real_ports(&label, &md.model_variables.variables)?;
-        Ok(Fmu { label, role: role.to_string(), vars, import })
+        Ok(Fmu {
+            label,
+            role: role.to_string(),
+            vars,
+            import,
+        })
     }
 
     pub fn label(&self) -> &str {
@@ -46,17 +54,45 @@ impl Fmu {
         &self.vars
     }
 
+    /// Checks start values against the modelDescription without loading anything.
+    pub fn check_start_values(&self, values: &[(String, f64)]) -> Result<()> {
+        let all = &self.import.model_description().model_variables.variables;
+        resolve_start_values(&self.label, all, values).map(|_| ())
+    }
+
     /// Loads the FMU's binary and calls fmi2Instantiate (co-simulation).
     pub fn instantiate(self) -> Result<FmuSlave> {
         fmu_log::install();
         static COUNT: AtomicUsize = AtomicUsize::new(0);
         let instance_name = format!("{}-{}", self.role, COUNT.fetch_add(1, Ordering::Relaxed));
-        let instance = self.import.instantiate_cs(&instance_name, false, false).map_err(|e| {
-            let logged = fmu_log::take(&instance_name);
-            anyhow!("{}: fmi2Instantiate failed: {e}{}", self.label, said(&logged))
-        })?;
-        let Fmu { label, vars, import, .. } = self;
-        Ok(FmuSlave { label, instance_name, vars, instance, import })
+        let instance = self
+            .import
+            .instantiate_cs(&instance_name, false, false)
+            .map_err(|e| {
+                let logged = said(&fmu_log::take(&instance_name));
+                match e {
+                    fmi::Error::LibLoading { .. } => {
+                        anyhow!("{}: cannot load its binary: {e}", self.label)
+                    }
+                    fmi::Error::Instantiation => {
+                        anyhow!("{}: fmi2Instantiate returned NULL{logged}", self.label)
+                    }
+                    e => anyhow!("{}: fmi2Instantiate failed: {e}{logged}", self.label),
+                }
+            })?;
+        let Fmu {
+            label,
+            vars,
+            import,
+            ..
+        } = self;
+        Ok(FmuSlave {
+            label,
+            instance_name,
+            vars,
+            instance,
+            import,
+        })
     }
 }
 
@@ -75,26 +111,48 @@ impl FmuSlave {
     /// Sets start values before initialisation; each name must be a settable Real variable.
     pub fn set_start_values(&mut self, values: &[(String, f64)]) -> Result<()> {
         let all = &self.import.model_description().model_variables.variables;
-        for (name, value) in values {
-            let Some(sv) = all.iter().find(|v| &v.name == name) else {
-                let settable: Vec<&str> =
-                    all.iter().filter(|v| settable(v).is_ok()).map(|v| v.name.as_str()).collect();
-                bail!(
-                    "{}: no variable `{name}` (settable start values: {})",
-                    self.label,
-                    if settable.is_empty() { "none".into() } else { settable.join(", ") }
-                );
-            };
-            settable(sv).map_err(|why| anyhow!("{}: cannot set start value of `{name}`: {why}", self.label))?;
-            if !value.is_finite() {
-                bail!("{}: start value of `{name}` must be finite, got {value}", self.label);
-            }
-            let r = Common::set_real(&mut self.instance, &[sv.value_reference], &[*value]);
-            check(r, &self.instance_name)
-                .with_context(|| format!("{}: fmi2SetReal of start value `{name}` = {value}", self.label))?;
+        for (name, vr, value) in resolve_start_values(&self.label, all, values)? {
+            let r = Common::set_real(&mut self.instance, &[vr], &[value]);
+            check(r, &self.instance_name).with_context(|| {
+                format!(
+                    "{}: fmi2SetReal of start value `{name}` = {value}",
+                    self.label
+                )
+            })?;
         }
         Ok(())
     }
+}
+
+/// (name, value reference, value) of each start value, after checking that it can be set.
+fn resolve_start_values<'a>(
+    label: &str,
+    all: &[ScalarVariable],
+    values: &'a [(String, f64)],
+) -> Result<Vec<(&'a str, u32, f64)>> {
+    let mut out = Vec::with_capacity(values.len());
+    for (name, value) in values {
+        let Some(sv) = all.iter().find(|v| &v.name == name) else {
+            let ok: Vec<&str> = all
+                .iter()
+                .filter(|v| settable(v).is_ok())
+                .map(|v| v.name.as_str())
+                .collect();
+            let ok = if ok.is_empty() {
+                "none".to_string()
+            } else {
+                ok.join(", ")
+            };
+            bail!("{label}: no variable `{name}` (settable start values: {ok})");
+        };
+        settable(sv)
+            .map_err(|why| anyhow!("{label}: cannot set start value of `{name}`: {why}"))?;
+        if !value.is_finite() {
+            bail!("{label}: start value of `{name}` must be finite, got {value}");
+        }
+        out.push((name.as_str(), sv.value_reference, *value));
+    }
+    Ok(out)
 }
 
 /// FMI 2.0 allows setting, before initialisation, inputs, parameters, and variables with
@@ -122,10 +180,15 @@ fn real_ports(label: &str, all: &[ScalarVariable]) -> Result<Variables> {
         let is_real = matches!(sv.elem, ScalarVariableElement::Real(_));
         match sv.causality {
             Causality::Input if !is_real => {
-                bail!("{label}: input `{}` is not a Real; only Real signals can be coupled", sv.name)
+                bail!(
+                    "{label}: input `{}` is not a Real; only Real signals can be coupled",
+                    sv.name
+                )
             }
             Causality::Input => vars.inputs.push((sv.name.clone(), sv.value_reference)),
-            Causality::Output if is_real => vars.outputs.push((sv.name.clone(), sv.value_reference)),
+            Causality::Output if is_real => {
+                vars.outputs.push((sv.name.clone(), sv.value_reference))
+            }
             _ => {}
         }
     }
@@ -165,19 +228,29 @@ impl Slave for FmuSlave {
 
     fn init(&mut self, start: f64, stop: f64) -> Result<()> {
         let n = &self.instance_name;
-        check(Common::setup_experiment(&mut self.instance, None, start, Some(stop)), n)
-            .context("fmi2SetupExperiment")?;
+        check(
+            Common::setup_experiment(&mut self.instance, None, start, Some(stop)),
+            n,
+        )
+        .context("fmi2SetupExperiment")?;
         check(Common::enter_initialization_mode(&mut self.instance), n)
             .context("fmi2EnterInitializationMode")?;
-        check(Common::exit_initialization_mode(&mut self.instance), n).context("fmi2ExitInitializationMode")
+        check(Common::exit_initialization_mode(&mut self.instance), n)
+            .context("fmi2ExitInitializationMode")
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
-        check(Common::set_real(&mut self.instance, vrs, values), &self.instance_name)
+        check(
+            Common::set_real(&mut self.instance, vrs, values),
+            &self.instance_name,
+        )
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<()> {
-        check(Common::get_real(&mut self.instance, vrs, values), &self.instance_name)
+        check(
+            Common::get_real(&mut self.instance, vrs, values),
+            &self.instance_name,
+        )
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<()> {

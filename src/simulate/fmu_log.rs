@@ -11,8 +11,9 @@ struct Capture {
     by_instance: Mutex<HashMap<String, VecDeque<String>>>,
 }
 
-static CAPTURE: std::sync::LazyLock<Capture> =
-    std::sync::LazyLock::new(|| Capture { by_instance: Mutex::new(HashMap::new()) });
+static CAPTURE: std::sync::LazyLock<Capture> = std::sync::LazyLock::new(|| Capture {
+    by_instance: Mutex::new(HashMap::new()),
+});
 
 impl log::Log for Capture {
     fn enabled(&self, _: &log::Metadata) -> bool {
@@ -43,6 +44,9 @@ pub fn install() {
 
 /// The messages logged by `instance` since the last call, oldest first.
 pub fn take(instance: &str) -> Vec<String> {
-    let mut map = CAPTURE.by_instance.lock().unwrap_or_else(|e| e.into_inner());
+    let mut map = CAPTURE
+        .by_instance
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
     map.remove(instance).map(Vec::from).unwrap_or_default()
 }

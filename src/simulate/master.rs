@@ -63,12 +63,18 @@ pub fn grid(step: f64, stop: f64) -> Result<Vec<f64>> {
         bail!("stop time must be a positive number, got {stop}");
     }
     let q = stop / step;
-    let n = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) { q.round() } else { q.ceil() };
+    let n = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) {
+        q.round()
+    } else {
+        q.ceil()
+    };
     if n > 1e9 {
         bail!("stop time {stop} / step {step} gives {n} communication steps (more than 1e9)");
     }
     let n = (n as usize).max(1);
-    Ok((0..=n).map(|k| if k == n { stop } else { k as f64 * step }).collect())
+    Ok((0..=n)
+        .map(|k| if k == n { stop } else { k as f64 * step })
+        .collect())
 }
 
 /// Value references of the two connections, built by matching names.
@@ -163,7 +169,11 @@ impl Recorder {
                 .outputs
                 .iter()
                 .map(|(name, vr)| {
-                    signals.push(Signal { source, name: name.clone(), values: Vec::with_capacity(rows) });
+                    signals.push(Signal {
+                        source,
+                        name: name.clone(),
+                        values: Vec::with_capacity(rows),
+                    });
                     *vr
                 })
                 .collect::<Vec<u32>>()
@@ -171,8 +181,16 @@ impl Recorder {
         let plant_vrs = vrs(plant, Source::Plant);
         let ctrl_vrs = vrs(ctrl, Source::Controller);
         let buf = vec![0.0; plant_vrs.len().max(ctrl_vrs.len())];
-        let traj = Trajectory { t: Vec::with_capacity(rows), signals };
-        Recorder { plant_vrs, ctrl_vrs, buf, traj }
+        let traj = Trajectory {
+            t: Vec::with_capacity(rows),
+            signals,
+        };
+        Recorder {
+            plant_vrs,
+            ctrl_vrs,
+            buf,
+            traj,
+        }
     }
 
     fn record<P: Slave, C: Slave>(&mut self, plant: &mut P, ctrl: &mut C, t: f64) -> Result<()> {
@@ -193,19 +211,37 @@ impl Recorder {
 }
 
 /// Runs the closed loop from 0 to `opts.stop` (see the module doc for the exact order of calls).
-pub fn run<P: Slave, C: Slave>(plant: &mut P, ctrl: &mut C, opts: &SimOptions) -> Result<Trajectory> {
+pub fn run<P: Slave, C: Slave>(
+    plant: &mut P,
+    ctrl: &mut C,
+    opts: &SimOptions,
+) -> Result<Trajectory> {
     let ts = grid(opts.step, opts.stop)?;
-    let (ctrl_u, plant_u) = link((plant.label(), plant.variables()), (ctrl.label(), ctrl.variables()))?;
-    let (plant_y, ctrl_y) = link((ctrl.label(), ctrl.variables()), (plant.label(), plant.variables()))?;
+    let (ctrl_u, plant_u) = link(
+        (plant.label(), plant.variables()),
+        (ctrl.label(), ctrl.variables()),
+    )?;
+    let (plant_y, ctrl_y) = link(
+        (ctrl.label(), ctrl.variables()),
+        (plant.label(), plant.variables()),
+    )?;
     let mut rec = Recorder::new(plant, ctrl, ts.len());
 
-    plant.init(0.0, opts.stop).with_context(|| format!("{}: initialisation failed", plant.label()))?;
-    ctrl.init(0.0, opts.stop).with_context(|| format!("{}: initialisation failed", ctrl.label()))?;
+    plant
+        .init(0.0, opts.stop)
+        .with_context(|| format!("{}: initialisation failed", plant.label()))?;
+    ctrl.init(0.0, opts.stop)
+        .with_context(|| format!("{}: initialisation failed", ctrl.label()))?;
 
     let mut lp = Loop {
         y: vec![0.0; plant_y.len()],
         u: vec![0.0; ctrl_u.len()],
-        links: Links { plant_y, ctrl_y, ctrl_u, plant_u },
+        links: Links {
+            plant_y,
+            ctrl_y,
+            ctrl_u,
+            plant_u,
+        },
         plant,
         ctrl,
     };
@@ -237,7 +273,11 @@ pub fn run<P: Slave, C: Slave>(plant: &mut P, ctrl: &mut C, opts: &SimOptions) -
     progress.finish();
 
     let t_end = *ts.last().unwrap();
-    lp.plant.terminate().with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.plant.label()))?;
-    lp.ctrl.terminate().with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.ctrl.label()))?;
+    lp.plant
+        .terminate()
+        .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.plant.label()))?;
+    lp.ctrl
+        .terminate()
+        .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.ctrl.label()))?;
     Ok(rec.traj)
 }

@@ -3,6 +3,7 @@
 //!
 //! The coupling (order of calls, communication grid) is documented in [`master`].
 
+pub mod cli;
 pub mod csv;
 pub mod fmu;
 mod fmu_log;
@@ -11,6 +12,7 @@ pub mod plot;
 mod progress;
 pub mod trajectory;
 
+pub use cli::{run as run_cli, SimulateArgs};
 pub use master::{Slave, Variables};
 pub use trajectory::{Signal, Source, Trajectory};
 
@@ -34,7 +36,9 @@ impl std::str::FromStr for Coupling {
         match s.to_ascii_lowercase().replace(['-', '_'], "").as_str() {
             "gaussseidel" | "gs" => Ok(Coupling::GaussSeidel),
             "jacobi" => Ok(Coupling::Jacobi),
-            _ => Err(format!("unknown coupling `{s}` (expected gauss-seidel or jacobi)")),
+            _ => Err(format!(
+                "unknown coupling `{s}` (expected gauss-seidel or jacobi)"
+            )),
         }
     }
 }
@@ -94,6 +98,8 @@ pub fn simulate(controller: &Path, plant: &Path, opts: &SimOptions) -> Result<Tr
         (plant.label(), plant.variables()),
         (controller.label(), controller.variables()),
     )?;
+    plant.check_start_values(&opts.overrides_plant)?;
+    controller.check_start_values(&opts.overrides_controller)?;
     let mut plant_fmu = plant.instantiate()?;
     let mut ctrl_fmu = controller.instantiate()?;
     plant_fmu.set_start_values(&opts.overrides_plant)?;

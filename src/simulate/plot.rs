@@ -65,7 +65,12 @@ struct Line<'a> {
 }
 
 fn lines(traj: &Trajectory) -> Vec<Line<'_>> {
-    let x = traj.states().into_iter().map(|(i, s)| Line { label: format!("x{i}"), index: i, dashed: false, signal: s });
+    let x = traj.states().into_iter().map(|(i, s)| Line {
+        label: format!("x{i}"),
+        index: i,
+        dashed: false,
+        signal: s,
+    });
     let xh = traj.estimates().into_iter().map(|(i, s)| Line {
         label: format!("x_hat{i}"),
         index: i,
@@ -91,17 +96,108 @@ fn y_range(lines: &[Line], end: usize) -> Result<(f64, f64)> {
     if lo > hi {
         bail!("nothing to plot: no finite values of x / x_hat");
     }
-    let pad = if hi > lo { 0.06 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+    let pad = if hi > lo {
+        0.06 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
     Ok((lo - pad, hi + pad))
 }
 
-fn panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, caption: &str, traj: &Trajectory, t_end: f64) -> Result<()> {
+/// Per bucket of consecutive rows, keeps the rows of the minimum and the maximum (in time order):
+/// a chattering signal keeps its envelope, and a 10^4-point line draws as a clean stroke.
+fn decimate(t: &[f64], v: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let finite = |i: &usize| v[*i].is_finite();
+    if t.len() <= 2 * buckets {
+        return (0..t.len()).filter(finite).map(|i| (t[i], v[i])).collect();
+    }
+    let chunk = t.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for start in (0..t.len()).step_by(chunk) {
+        let idx: Vec<usize> = (start..(start + chunk).min(t.len()))
+            .filter(finite)
+            .collect();
+        let (Some(&lo), Some(&hi)) = (
+            idx.iter().min_by(|a, b| v[**a].total_cmp(&v[**b])),
+            idx.iter().max_by(|a, b| v[**a].total_cmp(&v[**b])),
+        ) else {
+            continue;
+        };
+        let (i, j) = (lo.min(hi), lo.max(hi));
+        out.push((t[i], v[i]));
+        if j != i {
+            out.push((t[j], v[j]));
+        }
+    }
+    // The ends exactly, so that the line starts at t = 0 and reaches the window's edge.
+    let last = t.len() - 1;
+    if finite(&0) && out.first() != Some(&(t[0], v[0])) {
+        out.insert(0, (t[0], v[0]));
+    }
+    if finite(&last) && out.last() != Some(&(t[last], v[last])) {
+        out.push((t[last], v[last]));
+    }
+    out
+}
+
+/// The legend goes where it covers the fewest plotted points; `bw`, `bh` are its size as
+/// fractions of the plotting area.
+fn legend_position(
+    lines: &[Vec<(f64, f64)>],
+    xs: (f64, f64),
+    ys: (f64, f64),
+    bw: f64,
+    bh: f64,
+) -> SeriesLabelPosition {
+    use SeriesLabelPosition as P;
+    let span = |size: f64, at: u8| match at {
+        0 => (0.0, size),
+        1 => (0.5 - size / 2.0, 0.5 + size / 2.0),
+        _ => (1.0 - size, 1.0),
+    };
+    // (position, horizontal slot, vertical slot), in order of preference; 0 = left / bottom.
+    let candidates = [
+        (P::UpperRight, 2, 2),
+        (P::LowerRight, 2, 0),
+        (P::UpperLeft, 0, 2),
+        (P::LowerLeft, 0, 0),
+        (P::MiddleRight, 2, 1),
+        (P::UpperMiddle, 1, 2),
+        (P::LowerMiddle, 1, 0),
+    ];
+    let mut best = (usize::MAX, P::UpperRight);
+    for (pos, hx, vy) in candidates {
+        let (u0, u1) = span(bw, hx);
+        let (w0, w1) = span(bh, vy);
+        let hits = lines
+            .iter()
+            .flatten()
+            .filter(|(t, v)| {
+                let u = (t - xs.0) / (xs.1 - xs.0);
+                let w = (v - ys.0) / (ys.1 - ys.0);
+                u >= u0 && u <= u1 && w >= w0 && w <= w1
+            })
+            .count();
+        if hits < best.0 {
+            best = (hits, pos);
+        }
+    }
+    best.1
+}
+
+fn panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    caption: &str,
+    traj: &Trajectory,
+    t_end: f64,
+) -> Result<()> {
     let ls = lines(traj);
     let end = window_end(&traj.t, t_end);
     let (lo, hi) = y_range(&ls, end)?;
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 24))
         .margin(14)
+        .margin_right(30)
         .x_label_area_size(56)
         .y_label_area_size(76)
         .build_cartesian_2d(0.0..t_end, lo..hi)
@@ -115,29 +211,52 @@ fn panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, caption: &str, traj: &Tra
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| anyhow!("plot: {e}"))?;
-    for l in &ls {
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let (pw, ph) = (
+        (px.end - px.start).max(1) as usize,
+        (py.end - py.start).max(1) as f64,
+    );
+    let pts: Vec<Vec<(f64, f64)>> = ls
+        .iter()
+        .map(|l| decimate(&traj.t[..end], &l.signal.values[..end], pw))
+        .collect();
+    for (l, pts) in ls.iter().zip(&pts) {
         let c = colour(l.index);
-        let pts = traj.t[..end].iter().copied().zip(l.signal.values[..end].iter().copied());
-        let pts: Vec<(f64, f64)> = pts.filter(|(_, v)| v.is_finite()).collect();
         let style = c.stroke_width(if l.dashed { 2 } else { 3 });
         let drawn = if l.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 10, 7, style))
+            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 7, style))
         } else {
-            chart.draw_series(LineSeries::new(pts, style))
+            chart.draw_series(LineSeries::new(pts.iter().copied(), style))
         };
         let dashed = l.dashed;
-        drawn.map_err(|e| anyhow!("plot: {e}"))?.label(l.label.as_str()).legend(move |(x, y)| {
-            let s = c.stroke_width(3);
-            if dashed {
-                EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (10, 0)], s) + PathElement::new(vec![(18, 0), (28, 0)], s)
-            } else {
-                EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (28, 0)], s) + PathElement::new(vec![(0, 0), (0, 0)], s)
-            }
-        });
+        drawn
+            .map_err(|e| anyhow!("plot: {e}"))?
+            .label(l.label.as_str())
+            .legend(move |(x, y)| {
+                let s = c.stroke_width(3);
+                let (a, b) = if dashed {
+                    ((0, 0), (10, 0))
+                } else {
+                    ((0, 0), (28, 0))
+                };
+                let (c2, d2) = if dashed {
+                    ((18, 0), (28, 0))
+                } else {
+                    ((0, 0), (0, 0))
+                };
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![a, b], s)
+                    + PathElement::new(vec![c2, d2], s)
+            });
     }
+    let chars = ls.iter().map(|l| l.label.len()).max().unwrap_or(0) as f64;
+    let (bw, bh) = (
+        (chars * 12.0 + 70.0) / pw as f64,
+        (ls.len() as f64 * 26.0 + 20.0) / ph,
+    );
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(legend_position(&pts, (0.0, t_end), (lo, hi), bw, bh))
         .label_font(("sans-serif", 20))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
@@ -153,10 +272,17 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
     }
     for r in runs {
         if r.traj.len() < 2 {
-            bail!("cannot plot run `{}`: it has {} rows, need at least 2", r.label, r.traj.len());
+            bail!(
+                "cannot plot run `{}`: it has {} rows, need at least 2",
+                r.label,
+                r.traj.len()
+            );
         }
         if r.traj.states().is_empty() {
-            bail!("cannot plot run `{}`: it has no plant outputs x[i]", r.label);
+            bail!(
+                "cannot plot run `{}`: it has no plant outputs x[i]",
+                r.label
+            );
         }
     }
     ensure_font()?;
@@ -166,14 +292,29 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let (top, body) = root.split_vertically(TITLE_HEIGHT);
-        top.titled(title, ("sans-serif", 30)).map_err(|e| anyhow!("plot: {e}"))?;
+        top.titled(title, ("sans-serif", 30))
+            .map_err(|e| anyhow!("plot: {e}"))?;
         for (row, r) in body.split_evenly((runs.len(), 1)).iter().zip(runs) {
             let (left, right) = row.split_horizontally(WIDTH * 3 / 5);
             let t_final = *r.traj.t.last().unwrap();
-            let prefix = if r.label.is_empty() { String::new() } else { format!("{}: ", r.label) };
-            panel(&left, &format!("{prefix}states x and estimates x_hat"), r.traj, t_final)?;
+            let prefix = if r.label.is_empty() {
+                String::new()
+            } else {
+                format!("{}: ", r.label)
+            };
+            panel(
+                &left,
+                &format!("{prefix}states x and estimates x_hat"),
+                r.traj,
+                t_final,
+            )?;
             let z = ZOOM.min(t_final);
-            panel(&right, &format!("{prefix}reaching phase, first {z} s"), r.traj, z)?;
+            panel(
+                &right,
+                &format!("{prefix}reaching phase, first {z} s"),
+                r.traj,
+                z,
+            )?;
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }

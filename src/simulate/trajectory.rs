@@ -80,7 +80,10 @@ impl Trajectory {
 
 /// `Some(i)` if `name` is `base[i]` with a decimal index `i >= 1`.
 pub fn index_of(name: &str, base: &str) -> Option<usize> {
-    let inner = name.strip_prefix(base)?.strip_prefix('[')?.strip_suffix(']')?;
+    let inner = name
+        .strip_prefix(base)?
+        .strip_prefix('[')?
+        .strip_suffix(']')?;
     if inner.is_empty() || !inner.bytes().all(|b| b.is_ascii_digit()) {
         return None;
     }

@@ -1,0 +1,80 @@
+//! `tsfmu simulate`: co-simulate a controller and a plant FMU, write CSV and/or PNG.
+
+use super::{csv, parse_override, plot, simulate, Coupling, SimOptions};
+use anyhow::Result;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// The controller FMU (inputs y[j]; outputs u[k], x_hat[i], e_y[j]).
+    pub controller: PathBuf,
+    /// The plant FMU (inputs u[k]; outputs y[j], x[i]).
+    pub plant: PathBuf,
+    /// Communication step h [s].
+    #[arg(long, default_value_t = 1e-3)]
+    pub step: f64,
+    /// Stop time [s].
+    #[arg(long, default_value_t = 10.0)]
+    pub stop: f64,
+    /// gauss-seidel (plant first, the controller sees y(t_{k+1})) or jacobi.
+    #[arg(long, default_value = "gauss-seidel")]
+    pub coupling: Coupling,
+    /// Start value of a controller variable, NAME=VALUE (repeatable), e.g. alpha=16.
+    #[arg(long = "set-controller", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub set_controller: Vec<(String, f64)>,
+    /// Start value of a plant variable, NAME=VALUE (repeatable), e.g. x0[1]=0.5.
+    #[arg(long = "set-plant", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub set_plant: Vec<(String, f64)>,
+    /// Write the trajectory as CSV (t,x1..,xh1..,u..).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write a PNG of the states and estimates.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Title of the PNG.
+    #[arg(
+        long,
+        default_value = "Closed loop: plant states x and observer estimates x_hat"
+    )]
+    pub title: String,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    let opts = SimOptions {
+        step: args.step,
+        stop: args.stop,
+        coupling: args.coupling,
+        overrides_controller: args.set_controller.clone(),
+        overrides_plant: args.set_plant.clone(),
+        progress: !args.quiet,
+    };
+    let started = Instant::now();
+    let traj = simulate(&args.controller, &args.plant, &opts)?;
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(p) = &args.csv {
+        csv::write_csv(p, &traj)?;
+    }
+    if let Some(p) = &args.png {
+        plot::write_png(p, &args.title, &traj)?;
+    }
+    let last = traj.len() - 1;
+    let fmt = |v: Vec<(usize, &super::Signal)>| {
+        v.iter()
+            .map(|(_, s)| format!("{:.6}", s.values[last]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    eprintln!(
+        "{} communication steps in {wall:.2} s; at t = {}: x = [{}], x_hat = [{}], u = [{}]",
+        last,
+        traj.t[last],
+        fmt(traj.states()),
+        fmt(traj.estimates()),
+        fmt(traj.commands()),
+    );
+    Ok(())
+}

@@ -1,0 +1,241 @@
+//! `simulate()` on .fmu files: the errors found before any binary runs (missing file, not a zip,
+//! no co-simulation, missing coupling variable, bad start value, missing binary), on small
+//! hand-written archives that have a modelDescription.xml but no (or a bogus) binary.
+
+#[allow(dead_code)]
+#[path = "../src/atomic.rs"]
+mod atomic;
+#[allow(dead_code, unused_imports)]
+#[path = "../src/simulate/mod.rs"]
+mod simulate;
+
+use simulate::{simulate, SimOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tsfmu-simulate-fmu-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// (name, causality, initial) of Real variables, value references 0, 1, ...
+fn model_description(id: &str, vars: &[(&str, &str, Option<&str>)], cs: bool) -> String {
+    let mut s = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" \
+         modelName=\"{id}\" guid=\"{{00000000-0000-0000-0000-000000000000}}\" \
+         variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n"
+    );
+    if cs {
+        s += &format!("  <CoSimulation modelIdentifier=\"{id}\"/>\n");
+    } else {
+        s += &format!("  <ModelExchange modelIdentifier=\"{id}\"/>\n");
+    }
+    s += "  <ModelVariables>\n";
+    for (vr, (name, causality, initial)) in vars.iter().enumerate() {
+        let initial = initial
+            .map(|i| format!(" initial=\"{i}\""))
+            .unwrap_or_default();
+        let start = if *causality == "output" && initial.is_empty() {
+            ""
+        } else {
+            " start=\"0\""
+        };
+        let variability = if *causality == "parameter" {
+            "fixed"
+        } else {
+            "continuous"
+        };
+        s += &format!(
+            "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"{causality}\" \
+             variability=\"{variability}\"{initial}><Real{start}/></ScalarVariable>\n"
+        );
+    }
+    s += "  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n";
+    for (i, (_, c, _)) in vars.iter().enumerate() {
+        if *c == "output" {
+            s += &format!("      <Unknown index=\"{}\"/>\n", i + 1);
+        }
+    }
+    s += "    </Outputs>\n  </ModelStructure>\n</fmiModelDescription>\n";
+    s
+}
+
+fn write_fmu(path: &Path, md: &str, binary: Option<(&str, &[u8])>) {
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let o = zip::write::SimpleFileOptions::default();
+    z.start_file("modelDescription.xml", o).unwrap();
+    z.write_all(md.as_bytes()).unwrap();
+    if let Some((name, bytes)) = binary {
+        z.start_file(name, o).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+const PLANT: &[(&str, &str, Option<&str>)] = &[
+    ("u[1]", "input", None),
+    ("y[1]", "output", None),
+    ("x[1]", "output", None),
+    ("x0[1]", "parameter", None),
+];
+const CONTROLLER: &[(&str, &str, Option<&str>)] = &[
+    ("y[1]", "input", None),
+    ("u[1]", "output", None),
+    ("x_hat[1]", "output", None),
+    ("alpha", "parameter", None),
+];
+
+/// A plant and a controller FMU with the given variables and no binaries.
+fn pair(
+    name: &str,
+    plant: &[(&str, &str, Option<&str>)],
+    ctrl: &[(&str, &str, Option<&str>)],
+) -> (PathBuf, PathBuf) {
+    let d = dir();
+    let (p, c) = (
+        d.join(format!("{name}_plant.fmu")),
+        d.join(format!("{name}_controller.fmu")),
+    );
+    write_fmu(&p, &model_description("plant", plant, true), None);
+    write_fmu(&c, &model_description("controller", ctrl, true), None);
+    (c, p)
+}
+
+fn err(c: &Path, p: &Path, opts: &SimOptions) -> String {
+    format!("{:#}", simulate(c, p, opts).unwrap_err())
+}
+
+#[test]
+fn a_missing_file_is_named() {
+    let (c, _) = pair("missing", PLANT, CONTROLLER);
+    let nowhere = dir().join("nowhere.fmu");
+    let e = err(&c, &nowhere, &SimOptions::default());
+    assert!(
+        e.contains("plant FMU") && e.contains("nowhere.fmu") && e.contains("no such file"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_file_that_is_not_a_zip_is_named() {
+    let (_, p) = pair("notzip", PLANT, CONTROLLER);
+    let text = dir().join("text.fmu");
+    std::fs::write(&text, "this is not a zip archive\n").unwrap();
+    let e = err(&text, &p, &SimOptions::default());
+    assert!(
+        e.contains("controller FMU")
+            && e.contains("text.fmu")
+            && e.contains("not a readable FMI 2.0 FMU"),
+        "{e}"
+    );
+}
+
+#[test]
+fn model_exchange_only_is_refused() {
+    let (c, _) = pair("me", PLANT, CONTROLLER);
+    let p = dir().join("me_only.fmu");
+    write_fmu(&p, &model_description("plant", PLANT, false), None);
+    let e = err(&c, &p, &SimOptions::default());
+    assert!(
+        e.contains("me_only.fmu") && e.contains("no CoSimulation interface"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_missing_coupling_variable_is_named_before_loading_binaries() {
+    // The controller reads y[1] but this plant only outputs x[1].
+    let plant = &[("u[1]", "input", None), ("x[1]", "output", None)];
+    let (c, p) = pair("novar", plant, CONTROLLER);
+    let e = err(&c, &p, &SimOptions::default());
+    assert!(
+        e.contains("input `y[1]`") && e.contains("controller FMU") && e.contains("plant FMU"),
+        "{e}"
+    );
+    assert!(e.contains("its outputs: x[1]"), "{e}");
+    // The plant reads u[2], which the controller does not produce.
+    let plant = &[
+        ("u[1]", "input", None),
+        ("u[2]", "input", None),
+        ("y[1]", "output", None),
+    ];
+    let (c, p) = pair("novar2", plant, CONTROLLER);
+    let e = err(&c, &p, &SimOptions::default());
+    assert!(
+        e.contains("input `u[2]`") && e.contains("u[1], x_hat[1]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn start_values_are_checked_against_the_model_description() {
+    let (c, p) = pair("starts", PLANT, CONTROLLER);
+    let with = |plant: &[(&str, f64)], ctrl: &[(&str, f64)]| SimOptions {
+        overrides_plant: plant.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+        overrides_controller: ctrl.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+        ..SimOptions::default()
+    };
+    let e = err(&c, &p, &with(&[("x0[3]", 1.0)], &[]));
+    assert!(
+        e.contains("no variable `x0[3]`") && e.contains("settable start values: u[1], x0[1]"),
+        "{e}"
+    );
+    let e = err(&c, &p, &with(&[], &[("x_hat[1]", 1.0)]));
+    assert!(
+        e.contains("cannot set start value of `x_hat[1]`") && e.contains("causality output"),
+        "{e}"
+    );
+    let e = err(&c, &p, &with(&[], &[("alpha", f64::NAN)]));
+    assert!(e.contains("`alpha` must be finite"), "{e}");
+    // Valid names pass the check and the run fails later, at the missing binary.
+    let e = err(&c, &p, &with(&[("x0[1]", 0.5)], &[("alpha", 16.0)]));
+    assert!(
+        e.contains("cannot load its binary") && e.contains("plant.so"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_missing_or_bogus_binary_is_reported_with_the_fmu() {
+    let (c, p) = pair("nobin", PLANT, CONTROLLER);
+    let e = err(&c, &p, &SimOptions::default());
+    assert!(
+        e.contains("plant FMU") && e.contains("nobin_plant.fmu"),
+        "{e}"
+    );
+    assert!(
+        e.contains("binaries/linux64/plant.so"),
+        "names the binary it looked for: {e}"
+    );
+
+    let bogus = dir().join("bogus_plant.fmu");
+    let md = model_description("plant", PLANT, true);
+    write_fmu(
+        &bogus,
+        &md,
+        Some(("binaries/linux64/plant.so", b"not an ELF file")),
+    );
+    let e = err(&c, &bogus, &SimOptions::default());
+    assert!(
+        e.contains("bogus_plant.fmu") && e.contains("cannot load its binary"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_bad_grid_is_refused_before_opening_anything() {
+    let nowhere = dir().join("nowhere.fmu");
+    let e = err(
+        &nowhere,
+        &nowhere,
+        &SimOptions {
+            step: 0.0,
+            ..SimOptions::default()
+        },
+    );
+    assert!(
+        e.contains("communication step") && !e.contains("nowhere"),
+        "{e}"
+    );
+}

@@ -27,10 +27,17 @@ pub struct ModelError {
 
 /// Parse and validate a model file's text; `file` names it in errors.
 pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
-    let wrap = |b: convert::Bad| ModelError {
-        file: file.into(),
-        field: b.field,
-        message: b.message,
+    // Errors found after parsing get the line of their field where it can be found.
+    let wrap = |b: convert::Bad| {
+        let message = match locate::line_of(text, &b.field) {
+            Some(line) => format!("{} (line {line})", b.message),
+            None => b.message,
+        };
+        ModelError {
+            file: file.into(),
+            field: b.field,
+            message,
+        }
     };
     let raw: raw::RawModel = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
     let model = assemble::assemble(raw, text).map_err(wrap)?;

@@ -556,3 +556,46 @@ fn expression_syntax_error_names_field() {
         &["expected ')'", "column"],
     );
 }
+
+#[test]
+fn errors_after_parsing_give_the_line() {
+    let line_of = |text: &str, prefix: &str, nth: usize| {
+        text.lines()
+            .enumerate()
+            .filter(|(_, l)| l.starts_with(prefix))
+            .nth(nth)
+            .unwrap()
+            .0
+            + 1
+    };
+    let text = edit(
+        "A = [[-1.0, 1.0], [2.0, 8.0]]",
+        "A = [[-1.0, 1.0, 0.0], [2.0, 8.0, 0.0]]",
+    );
+    let e = fails(&text);
+    assert_eq!(e.field, "rules[1].A");
+    assert!(
+        e.message
+            .ends_with(&format!("(line {})", line_of(&text, "A = ", 1))),
+        "{e}"
+    );
+    let text = edit("c = 0.5", "c = nan");
+    let e = fails(&text);
+    assert!(
+        e.message
+            .ends_with(&format!("(line {})", line_of(&text, "parameters", 0))),
+        "{e}"
+    );
+    let text = edit("C = [[0.0, 1.0]]", "C = [[0.0, 0.0]]");
+    assert!(fails(&text)
+        .message
+        .ends_with(&format!("(line {})", line_of(&text, "C = ", 0))));
+    let text = edit("\"1 - (sin(z) + 1) / 2\"", "\"0.5\"");
+    let e = fails(&text);
+    assert_eq!(e.field, "rules");
+    assert!(
+        e.message
+            .ends_with(&format!("(line {})", line_of(&text, "[[rules]]", 0))),
+        "{e}"
+    );
+}

@@ -119,3 +119,47 @@ pub(super) fn field_at(text: &str, span: Option<Range<usize>>, missing: Option<&
         table
     }
 }
+
+/// 1-based line where `field` ("rules[1].A", "design.lambda", "C") is written, if it can be
+/// found: the inverse of [`field_at`] for the errors found after parsing.
+pub(super) fn line_of(text: &str, field: &str) -> Option<usize> {
+    let lines: Vec<&str> = text.split('\n').collect();
+    let mut parts = field.split('.');
+    let first = parts.next()?;
+    let second = parts.next();
+    let bare = |s: &str| s.split('[').next().unwrap_or(s).to_string();
+    // `name[k]` of an array of tables: its k-th header.
+    let (table, nth) = match first.split_once('[') {
+        Some((t, rest)) => (
+            t.to_string(),
+            rest.trim_end_matches(']').parse::<usize>().ok(),
+        ),
+        None => (first.to_string(), None),
+    };
+    let header_line = |name: &str, nth: usize| {
+        lines
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| header(l).is_some_and(|(n, _)| n == name))
+            .nth(nth)
+            .map(|(k, _)| k)
+    };
+    let key_line = |from: usize, key: &str| {
+        lines
+            .iter()
+            .enumerate()
+            .skip(from)
+            .take_while(|(k, l)| *k == from || header(l).is_none())
+            .find(|(_, l)| key_of(l) == Some(key))
+            .map(|(k, _)| k)
+    };
+    let found = match (second, header_line(&table, nth.unwrap_or(0))) {
+        // A key inside a table.
+        (Some(key), Some(h)) => key_line(h, &bare(key)).or(Some(h)),
+        (None, Some(h)) => Some(h),
+        // A top-level key ("C", "states[1]").
+        (None, None) => key_line(0, &bare(first)),
+        (Some(_), None) => None,
+    };
+    found.map(|k| k + 1)
+}

@@ -57,6 +57,8 @@ pub struct ControllerResult {
     pub status: SdpStatus,
     pub solver_status: String,
     pub iterations: u32,
+    /// clarabel's own solve time (s), without the model building.
+    pub solve_time: f64,
     pub h: Option<DMatrix<f64>>,
     pub mu: Option<f64>,
     pub k: Vec<DMatrix<f64>>,
@@ -298,6 +300,7 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
         status: sol.status,
         solver_status: sol.solver_status.clone(),
         iterations: sol.iterations,
+        solve_time: sol.solve_time,
         h: None,
         mu: None,
         k: Vec::new(),

@@ -79,6 +79,27 @@ fn designed_gains_stabilise_the_paper_loop() {
 }
 
 #[test]
+fn ts_design_gains_stabilise_the_paper_loop() {
+    let model = paper();
+    let g = ts_design_min_gain();
+    let abscissa = frozen_closed_loop_abscissa(&model, &g);
+    println!("ts-design min-gain: frozen abscissa {abscissa:.3}");
+    assert!(abscissa < 0.0);
+    let tr = simulate(&model, &g, &SimOptions::default()).unwrap();
+    check_converges(&tr, "ts-design min-gain");
+    // For comparison (not asserted): the explicit injection's offset with these smaller gains.
+    let opts = SimOptions {
+        injection: Injection::Explicit,
+        ..Default::default()
+    };
+    let tr = simulate(&model, &g, &opts).unwrap();
+    println!(
+        "ts-design min-gain, explicit dt = 1e-4: ||x(10)|| = {:.3e}",
+        norm(tr.x_at(tr.len() - 1))
+    );
+}
+
+#[test]
 fn unstabilising_gains_are_detected() {
     // The test above could fail: without feedback the plant is open-loop unstable (NOTES).
     let model = paper();

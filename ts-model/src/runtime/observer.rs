@@ -30,7 +30,9 @@ pub enum Injection {
     /// output error (Acary & Brogliato): chattering-free, y_hat = y exactly while sliding.
     #[default]
     Implicit = 1,
-    /// Forward Euler with e/max(||e||, eps) in place of e/||e||: smooth, O(eps) offset.
+    /// Forward Euler with e/max(||e||, eps) in place of e/||e||: smooth, O(eps) offset. Inside
+    /// the layer the injection is linear with gain ~ alpha/eps, so Euler is stable there only
+    /// for dt < 2 eps / (alpha ||P21|| ||P21^-1||); with a larger dt it chatters like `Explicit`.
     BoundaryLayer = 2,
 }
 

@@ -40,6 +40,23 @@ pub fn designed(model: &TsModel) -> ControllerGains {
     }
 }
 
+/// The gains `tsfmu design` (ts-design, objective min-gain, lambda = 10, computed bounds)
+/// produced for examples/paper.toml at commit 028e8e4, copied from its design.json: a fixture
+/// of the design crate's output (this crate cannot depend on ts-design).
+pub fn ts_design_min_gain() -> ControllerGains {
+    ControllerGains {
+        source: GainSource::Designed,
+        g1: vec![vec![1.5], vec![11.0]],
+        g2: vec![vec![0.0], vec![1.0]],
+        k: vec![
+            vec![vec![1.458385051245191, 5.8582010082778]],
+            vec![vec![1.1851226167440132, 5.817074380617154]],
+        ],
+        alpha: 16.0,
+        p21: vec![vec![1.3180285629583184]],
+    }
+}
+
 /// Largest real part of the eigenvalues of A_z - B_z K_z over a grid of h_1 in [0, 1]
 /// (h_2 = 1 - h_1): the frozen-premise closed loop (35) without e, psi, xi.
 pub fn frozen_closed_loop_abscissa(model: &TsModel, g: &ControllerGains) -> f64 {

@@ -102,6 +102,7 @@ fn bad_parameters_are_refused() {
         "{err}"
     );
     assert!(p.set_parameter("c", f64::NAN).is_err());
+    assert!(p.set_parameter_index(1, 1.0).is_err());
     assert!(p.set_dt(0.0).is_err() && p.set_dt(f64::INFINITY).is_err());
     assert_eq!(p.parameter("c"), Some(0.5));
     let mut m = paper();

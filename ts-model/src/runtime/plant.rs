@@ -211,11 +211,17 @@ impl Plant {
         self.set_parameter_index(i, value)
     }
 
-    /// Allocation-free on success (for an FMU's fmi2SetReal). Panics if `i` is out of range.
+    /// Allocation-free on success (for an FMU's fmi2SetReal).
     pub fn set_parameter_index(&mut self, i: usize, value: f64) -> Result<(), PlantError> {
+        let Some(name) = self.param_names.get(i) else {
+            return Err(PlantError::UnknownParameter {
+                name: format!("#{i}"),
+                known: self.param_names.join(", "),
+            });
+        };
         if !value.is_finite() {
             return Err(PlantError::NonFiniteParameter {
-                name: self.param_names[i].clone(),
+                name: name.clone(),
                 value,
             });
         }

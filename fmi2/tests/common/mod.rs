@@ -202,9 +202,10 @@ pub struct Msg {
 #[derive(Default)]
 pub struct Sink {
     pub messages: Mutex<Vec<Msg>>,
-    /// When set, the logger calls fmi2GetReal on this component and records the status
-    /// (re-entrancy check).
-    pub reenter: Mutex<Option<(usize, Vec<fmi2Status>)>>,
+    /// When set, the next message makes the logger call fmi2GetReal on this component (once)
+    /// and record the status in `reentered`: a re-entrancy check.
+    pub reenter: Mutex<Option<usize>>,
+    pub reentered: Mutex<Vec<fmi2Status>>,
 }
 
 // A non-variadic function with the logger's fixed arguments plus one `const char*`: called
@@ -235,9 +236,11 @@ unsafe extern "C" fn record(
         format: s(fmt),
         text: s(text),
     });
-    if let Some((c, statuses)) = sink.reenter.lock().unwrap().as_mut() {
+    let target = sink.reenter.lock().unwrap().take();
+    if let Some(c) = target {
         let mut out = 0.0;
-        statuses.push(fmi2GetReal(*c as fmi2Component, &Y, 1, &mut out));
+        let st = fmi2GetReal(c as fmi2Component, &Y, 1, &mut out);
+        sink.reentered.lock().unwrap().push(st);
     }
 }
 

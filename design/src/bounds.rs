@@ -224,8 +224,8 @@ pub fn compute(
             k25[k] = k25[k].max(v);
         }
     }
-    for k in 0..4 {
-        out.k[1 + k] = Some(k25[k]);
+    for (k, v) in k25.iter().enumerate() {
+        out.k[1 + k] = Some(*v);
     }
 
     let Some(plant) = &model.plant else {

@@ -5,7 +5,7 @@
 //! `X = -lambda H T' - lambda T H + lambda I` (Property 2 with `A = lambda T H`, `B = lambda I`).
 //! (55): `2/(s-1) F_ii + F_il + F_li <= -delta I` for all ordered (i, l); for s = 1, `F_11 <= -delta I`.
 
-use crate::linalg::{max_real_eig, norm2};
+use crate::linalg::{fmt_rows, max_real_eig, norm2};
 use crate::lmi::{Affine, Sdp, SdpStatus};
 use crate::recheck::{self, Check};
 use nalgebra::DMatrix;
@@ -22,6 +22,10 @@ pub enum Block22 {
     /// As printed: `-lambda H T' + lambda T H + lambda I`. Only its symmetric part `lambda I`
     /// enters a quadratic form, so it is infeasible for any data (kept to show that).
     Printed,
+    /// Not in the paper: Property 2 with `A = lambda H`, `B = lambda (T'T)^-1` bounds the same
+    /// `-lambda H T'T H` of (52) by `-2 lambda H + lambda (T'T)^-1`. Equal to `Corrected` for
+    /// T = I; unlike it, it does not need -T Hurwitz (e.g. a permuted C gives T = C).
+    Gram,
 }
 
 /// The data of (55)-(58).
@@ -77,7 +81,14 @@ fn block22_value(h: &DMatrix<f64>, t: &DMatrix<f64>, lambda: f64, which: Block22
         Block22::Corrected => -(&ht * lambda) - ht.transpose() * lambda + i * lambda,
         // Symmetric part of -lambda H T' + lambda T H + lambda I.
         Block22::Printed => i * lambda,
+        Block22::Gram => -(h * (2.0 * lambda)) + gram_inv(t) * lambda,
     }
+}
+
+/// `(T'T)^-1` (T is invertible by construction in (10)).
+fn gram_inv(t: &DMatrix<f64>) -> DMatrix<f64> {
+    let g = (t.transpose() * t).try_inverse().expect("T is invertible");
+    (&g + g.transpose()) * 0.5
 }
 
 /// `F_il` of (56)/(58), assembled with nalgebra.
@@ -154,6 +165,9 @@ fn f_il_affine(
             // Only the symmetric part enters x' M x.
             m.plus_t().scale(0.5)
         }
+        Block22::Gram => h
+            .scale(-2.0 * p.lambda)
+            .add(&Affine::constant(gram_inv(&p.t) * p.lambda)),
     };
     let bs = s[l].lmul(b);
     let hk = h.scale(p.k8);
@@ -195,11 +209,13 @@ pub fn necessary_conditions(p: &ControllerProblem) -> Vec<String> {
             if re >= 0.0 {
                 out.push(format!(
                     "the (2,2) block -lambda (H T' + T H) + lambda I < 0 with H > 0 needs -T \
-                     Hurwitz, but -T has an eigenvalue with real part {re:.6} (T = {})",
-                    p.t
+                     Hurwitz, but -T has an eigenvalue with real part {re:.6} (T = {}); the \
+                     reading Block22::Gram (-2 lambda H + lambda (T'T)^-1) does not need it",
+                    fmt_rows(&p.t)
                 ));
             }
         }
+        Block22::Gram => {}
     }
     if p.lambda <= 0.0 {
         out.push(format!("lambda = {} must be positive", p.lambda));

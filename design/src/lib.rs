@@ -314,9 +314,7 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
                 if bad.is_empty() { "" } else { ": " },
                 bad.join(", ")
             );
-            if opts.use_published_gains || opts.verify_gains {
-                failures.push(msg);
-            }
+            failures.push(msg);
         }
     }
 

@@ -85,6 +85,20 @@ pub fn mat(rows: &[&[f64]]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), nc, |r, c| rows[r][c])
 }
 
+/// Compact one-line form `[a b; c d]` for messages.
+pub fn fmt_rows(m: &DMatrix<f64>) -> String {
+    let rows: Vec<String> = (0..m.nrows())
+        .map(|r| {
+            m.row(r)
+                .iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    format!("[{}]", rows.join("; "))
+}
+
 /// A matrix as rows (design.json's format).
 pub fn to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())

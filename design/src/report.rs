@@ -1,7 +1,7 @@
 //! The design report: JSON for design.json and the readable text (Display).
 
 use crate::controller::{objective_name, Block22, ControllerResult};
-use crate::linalg::to_rows;
+use crate::linalg::{fmt_rows, to_rows};
 use crate::observer::ObserverResult;
 use crate::recheck::Check;
 use crate::Design;
@@ -94,17 +94,7 @@ struct M<'a>(&'a DMatrix<f64>);
 
 impl fmt::Display for M<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let rows: Vec<String> = (0..self.0.nrows())
-            .map(|r| {
-                self.0
-                    .row(r)
-                    .iter()
-                    .map(|v| format!("{v:.6}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            })
-            .collect();
-        write!(f, "[{}]", rows.join("; "))
+        f.write_str(&fmt_rows(self.0))
     }
 }
 
@@ -133,6 +123,7 @@ fn write_controller(f: &mut fmt::Formatter<'_>, c: &ControllerResult) -> fmt::Re
         match c.block22 {
             Block22::Corrected => "corrected (NOTES)",
             Block22::Printed => "as printed",
+            Block22::Gram => "-2 lambda H + lambda (T'T)^-1 (not the paper's)",
         },
         c.solver_status,
         c.iterations

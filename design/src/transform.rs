@@ -66,7 +66,7 @@ impl Transform {
         let n = if n1 == 0 {
             DMatrix::zeros(0, nx)
         } else {
-            let svd = (&m).clone().svd(true, false);
+            let svd = m.clone().svd(true, false);
             let u = svd.u.expect("requested U");
             let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
             idx.sort_by(|a, b| svd.singular_values[*b].total_cmp(&svd.singular_values[*a]));

@@ -357,3 +357,21 @@ fn transform_of_example_and_blocks_are_named_apart_from_rules() {
     );
     assert_eq!(tr.t, d.transform.t);
 }
+
+#[test]
+fn gram_reading_equals_corrected_for_t_identity() {
+    let m = paper_model();
+    let a = design(&m, &opts()).unwrap();
+    let b = design(
+        &m,
+        &DesignOptions {
+            block22: Block22::Gram,
+            ..opts()
+        },
+    )
+    .unwrap();
+    assert!(b.passed());
+    for (ka, kb) in a.controller.k.iter().zip(&b.controller.k) {
+        assert!((ka - kb).amax() < 1e-4 * ka.amax(), "{ka} vs {kb}");
+    }
+}

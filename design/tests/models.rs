@@ -195,3 +195,37 @@ fn random_models_design() {
         assert!(d.passed(), "nx {nx} s {s}\n{d}");
     }
 }
+
+#[test]
+fn all_states_measured_has_no_unmeasured_block() {
+    // C = [x2; x1] (y = x2 stays the premise): T = C, v^11 is empty and (47) reduces to (20)
+    // and the (2,2) block of (46).
+    let mut m = common::paper_model();
+    m.c = mat(&[&[0.0, 1.0], &[1.0, 0.0]]);
+    m.output_names = vec!["y".into(), "y2".into()];
+    m.design.a_s = DMatrix::identity(2, 2) * -5.0;
+    m.published = None;
+    // T = C is a permutation: -T is not Hurwitz, so the corrected (2,2) block cannot be < 0.
+    match design(&m, &DesignOptions::default()) {
+        Err(DesignError::ControllerInfeasible { reason, .. }) => {
+            assert!(reason.contains("needs -T Hurwitz"), "{reason}")
+        }
+        other => panic!("expected infeasible: {:?}", other.map(|d| d.passed())),
+    }
+    let gram = DesignOptions {
+        block22: ts_design::Block22::Gram,
+        ..Default::default()
+    };
+    let d = design(&m, &gram).unwrap();
+    assert_eq!(d.transform.n1, 0);
+    assert!(d.passed(), "{d}");
+    assert_eq!(d.transform.t, m.c);
+    // (32): G1 = T^-1 (T A_j T^-1 - A_s) = A_j T^-1 - T^-1 A_s, G2 = T^-1.
+    let ti = &d.transform.t_inv;
+    let g1 = &d.gains32.g1;
+    assert!(
+        (g1 - (&d.dominant.a * ti - ti * &d.a_s)).amax() < 1e-12,
+        "{g1}"
+    );
+    assert_eq!(&d.gains32.g2, ti);
+}

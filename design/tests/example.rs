@@ -375,3 +375,41 @@ fn gram_reading_equals_corrected_for_t_identity() {
         assert!((ka - kb).amax() < 1e-4 * ka.amax(), "{ka} vs {kb}");
     }
 }
+
+#[test]
+fn recheck_rejects_perturbed_solutions() {
+    let m = paper_model();
+    let d = design(&m, &opts()).unwrap();
+    let c = &d.controller;
+    let p = ControllerProblem {
+        rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
+        t: d.transform.t.clone(),
+        lambda: 10.0,
+        k8: d.bounds.used.k8,
+        delta: 1e-4,
+        block22: Block22::Corrected,
+    };
+    let (h, mu) = (c.h.clone().unwrap(), c.mu.unwrap());
+    assert!(controller::recheck_gains(&p, &h, mu, &c.k)
+        .iter()
+        .all(|x| x.passed));
+    // Min-gain solutions sit on the margin: a 5 % smaller gain already fails some (55).
+    let smaller: Vec<DMatrix<f64>> = c.k.iter().map(|k| k * 0.95).collect();
+    let checks = controller::recheck_gains(&p, &h, mu, &smaller);
+    assert!(checks
+        .iter()
+        .any(|x| !x.passed && x.name.starts_with("(55)")));
+    // Observer: a certificate with P21 halved violates (46).
+    let mut cert = d.observer.certificate.clone().unwrap();
+    cert.p21 *= 0.5;
+    let oc = observer::recheck_certificate(
+        &d.dominant.blocks,
+        &d.a_s,
+        &d.bounds.used,
+        10.0,
+        16.0,
+        1e-4,
+        &cert,
+    );
+    assert!(oc.iter().any(|x| !x.passed), "{oc:?}");
+}

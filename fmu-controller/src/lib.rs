@@ -1,1 +1,4 @@
-//! TODO
+//! The controller FMU binary: the 34 FMI 2.0 co-simulation functions over
+//! [`controller_model::ObserverController`] (the rlib is linked by the in-process tests).
+
+fmi2_export::export_fmi2!(controller_model::ObserverController);

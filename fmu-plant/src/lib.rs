@@ -1,1 +1,4 @@
-//! TODO
+//! The plant FMU binary: the 34 FMI 2.0 co-simulation functions over [`plant_model::Plant`]
+//! (the rlib is linked by the in-process tests).
+
+fmi2_export::export_fmi2!(plant_model::Plant);

@@ -1,0 +1,102 @@
+//! The plant as an fmi2-export [`Model`]: the state x lives in the value arrays (outputs
+//! `x[i]`), y = C x is calculated from it, RK4 advances it.
+
+use crate::data::{DataError, PlantData};
+use crate::table::{describe, guid, Layout};
+use fmi2_export::{Model, ModelError, StepOutcome, Values};
+use model_description::ScalarVariable;
+use std::path::Path;
+use ts_model::runtime;
+
+/// One plant FMU instance.
+pub struct Plant {
+    vars: Vec<ScalarVariable>,
+    guid: String,
+    l: Layout,
+    plant: runtime::Plant,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Plant {
+    pub fn new(data: &PlantData) -> Result<Plant, DataError> {
+        let model = &data.model;
+        let table = |message: String| DataError::Table {
+            model: model.name.clone(),
+            message,
+        };
+        let (info, vars, l) = describe(model)?;
+        let guid = guid(&info, &vars, &data.model_toml).map_err(|e| table(e.to_string()))?;
+        let plant = runtime::Plant::new(model).map_err(|e| table(e.to_string()))?;
+        Ok(Plant {
+            vars,
+            guid,
+            l,
+            plant,
+            x: vec![0.0; l.nx],
+            u: vec![0.0; l.nu],
+            y: vec![0.0; l.ny],
+        })
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.l
+    }
+}
+
+impl Model for Plant {
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
+        let data = PlantData::load(resources)?;
+        Ok(Plant::new(&data)?)
+    }
+
+    fn variables(&self) -> &[ScalarVariable] {
+        &self.vars
+    }
+
+    fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    fn parameters_changed(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        let l = self.l;
+        for i in 0..l.np {
+            self.plant
+                .set_parameter_index(i, v.real(l.params + i as u32))?;
+        }
+        self.plant.set_dt(v.real(l.dt))?;
+        Ok(())
+    }
+
+    fn initialize(&mut self, _time: f64, v: &mut Values) -> Result<(), ModelError> {
+        let l = self.l;
+        self.x.copy_from_slice(v.reals(l.x0, l.nx));
+        v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);
+        Ok(())
+    }
+
+    fn calculate_values(&mut self, _time: f64, v: &mut Values) -> Result<(), ModelError> {
+        let l = self.l;
+        self.x.copy_from_slice(v.reals(l.x, l.nx));
+        self.plant.output(&self.x, &mut self.y)?;
+        v.reals_mut(l.y, l.ny).copy_from_slice(&self.y);
+        Ok(())
+    }
+
+    /// RK4 over [t, t + h] with the current u held; a step that would leave the finite range
+    /// (or pass the runtime's divergence limit) is discarded and x keeps its value.
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        let l = self.l;
+        self.x.copy_from_slice(v.reals(l.x, l.nx));
+        self.u.copy_from_slice(v.reals(l.u, l.nu));
+        if let Err(e) = self.plant.step(&mut self.x, &self.u, h) {
+            return Ok(StepOutcome::Discard {
+                reason: format!("plant (1): {e}; x and y keep their values at t = {t}"),
+                terminate: false,
+            });
+        }
+        v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);
+        Ok(StepOutcome::Ok)
+    }
+}

@@ -249,7 +249,7 @@ pub fn run<P: Slave, C: Slave>(
     lp.ctrl_to_plant(0.0)?;
     rec.record(lp.plant, lp.ctrl, 0.0)?;
 
-    let progress = Progress::new(opts.progress, ts.len() - 1);
+    let mut progress = Progress::new(opts.progress, ts.len() - 1);
     for k in 0..ts.len() - 1 {
         let (t, t1) = (ts[k], ts[k + 1]);
         let h = t1 - t;
@@ -270,7 +270,7 @@ pub fn run<P: Slave, C: Slave>(
         rec.record(lp.plant, lp.ctrl, t1)?;
         progress.tick(k + 1);
     }
-    progress.finish();
+    drop(progress);
 
     let t_end = *ts.last().unwrap();
     lp.plant

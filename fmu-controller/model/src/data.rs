@@ -30,18 +30,8 @@ pub enum DataError {
         got: u32,
         expected: u32,
     },
-    #[error(
-        "{origin} was made for model {design_model:?} (digest {design_digest}), but {model_origin} \
-         (model {model:?}) has digest {model_digest}: run `tsfmu design` on this model file"
-    )]
-    Digest {
-        origin: String,
-        design_model: String,
-        design_digest: String,
-        model_origin: String,
-        model: String,
-        model_digest: String,
-    },
+    #[error("{0}")]
+    Digest(Box<DigestMismatch>),
     #[error("{origin}: the gains do not fit model {model}: {source}")]
     Gains {
         origin: String,
@@ -50,6 +40,33 @@ pub enum DataError {
     },
     #[error("model {model}: {message}")]
     Table { model: String, message: String },
+}
+
+/// A design file made for another model file than the one it is paired with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DigestMismatch {
+    pub origin: String,
+    pub design_model: String,
+    pub design_digest: String,
+    pub model_origin: String,
+    pub model: String,
+    pub model_digest: String,
+}
+
+impl std::fmt::Display for DigestMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} was made for model {:?} (digest {}), but {} (model {:?}) has digest {}: \
+             run `tsfmu design` on this model file",
+            self.origin,
+            self.design_model,
+            self.design_digest,
+            self.model_origin,
+            self.model,
+            self.model_digest
+        )
+    }
 }
 
 /// A validated pair of model file and design file, with the exact bytes the GUID is made of.
@@ -154,14 +171,14 @@ pub fn check_design(
     }
     let model_digest = digest(model.source.as_bytes());
     if design.model_digest != model_digest {
-        return Err(DataError::Digest {
+        return Err(DataError::Digest(Box::new(DigestMismatch {
             origin: design_origin.to_string(),
             design_model: design.model.clone(),
             design_digest: design.model_digest.clone(),
             model_origin: model_origin.to_string(),
             model: model.name.clone(),
             model_digest,
-        });
+        })));
     }
     ObserverController::new(model, &design.gains).map_err(|source| DataError::Gains {
         origin: design_origin.to_string(),

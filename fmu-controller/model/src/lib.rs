@@ -15,7 +15,8 @@ pub mod model;
 pub mod table;
 
 pub use data::{
-    check_design, design_json, published_design, ControllerData, DataError, DESIGN_FILE, MODEL_FILE,
+    check_design, design_json, published_design, ControllerData, DataError, DigestMismatch,
+    DESIGN_FILE, MODEL_FILE,
 };
 pub use model::ObserverController;
 pub use table::{describe, guid, injection_codes, Layout, MODEL_IDENTIFIER};

@@ -55,6 +55,12 @@ impl Layout {
     }
 }
 
+/// [-MAX, MAX]: the layer then refuses an infinite input or parameter at fmi2SetReal with no
+/// effect (it refuses NaN anyway), instead of the model failing on it later.
+fn finite(v: ScalarVariable) -> ScalarVariable {
+    v.min(-f64::MAX).max(f64::MAX)
+}
+
 fn table_error(model: &TsModel, message: String) -> DataError {
     DataError::Table {
         model: model.name.clone(),
@@ -64,6 +70,7 @@ fn table_error(model: &TsModel, message: String) -> DataError {
 
 /// `ModelInfo` (without GUID), the variables and their layout for the plant (1) of `model`.
 /// Errors if the model has no `[plant]` or a parameter is named like one of [`RESERVED`].
+#[allow(clippy::needless_range_loop)] // indices name variables and value references alike
 pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layout), DataError> {
     let p = model.plant.as_ref().ok_or_else(|| {
         table_error(
@@ -99,10 +106,13 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     let mut v = Vec::new();
     for k in 0..l.nu {
         v.push(
-            ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32)
-                .input()
-                .start(0.0)
-                .describe(format!("plant input {} (held over each step)", us[k])),
+            finite(ScalarVariable::real(
+                vector_name("u", k + 1),
+                l.u + k as u32,
+            ))
+            .input()
+            .start(0.0)
+            .describe(format!("plant input {} (held over each step)", us[k])),
         );
     }
     for j in 0..l.ny {
@@ -129,7 +139,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     }
     for i in 0..l.nx {
         v.push(
-            ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32)
+            finite(ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32))
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -154,7 +164,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
             format!("used in {}", used.join("; "))
         };
         v.push(
-            ScalarVariable::real(name.clone(), l.params + n as u32)
+            finite(ScalarVariable::real(name.clone(), l.params + n as u32))
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(
@@ -163,7 +173,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
         );
     }
     v.push(
-        ScalarVariable::real("dt", l.dt)
+        finite(ScalarVariable::real("dt", l.dt))
             .parameter()
             .start(DEFAULT_DT)
             .min(1e-12)

@@ -148,7 +148,7 @@ fn legend_position(
     ys: (f64, f64),
     bw: f64,
     bh: f64,
-) -> SeriesLabelPosition {
+) -> (SeriesLabelPosition, usize) {
     use SeriesLabelPosition as P;
     let span = |size: f64, at: u8| match at {
         0 => (0.0, size),
@@ -182,7 +182,7 @@ fn legend_position(
             best = (hits, pos);
         }
     }
-    best.1
+    (best.1, best.0)
 }
 
 fn panel(
@@ -193,7 +193,28 @@ fn panel(
 ) -> Result<()> {
     let ls = lines(traj);
     let end = window_end(&traj.t, t_end);
-    let (lo, hi) = y_range(&ls, end)?;
+    let (lo, mut hi) = y_range(&ls, end)?;
+    // The plotting area: the panel less the label areas, margins and caption below.
+    let (aw, ah) = area.dim_in_pixel();
+    let (pw, ph) = (
+        (aw as usize).saturating_sub(120).max(50),
+        (ah as f64 - 130.0).max(50.0),
+    );
+    let pts: Vec<Vec<(f64, f64)>> = ls
+        .iter()
+        .map(|l| decimate(&traj.t[..end], &l.signal.values[..end], pw))
+        .collect();
+    let chars = ls.iter().map(|l| l.label.len()).max().unwrap_or(0) as f64;
+    let (bw, bh) = (
+        (chars * 12.0 + 70.0) / pw as f64,
+        (ls.len() as f64 * 26.0 + 24.0) / ph,
+    );
+    let (mut legend, hits) = legend_position(&pts, (0.0, t_end), (lo, hi), bw, bh);
+    if hits > 0 && bh < 0.5 {
+        // No free corner: make room above the data instead of covering it.
+        hi = lo + (hi - lo) / (1.0 - bh);
+        legend = SeriesLabelPosition::UpperRight;
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 24))
         .margin(14)
@@ -211,15 +232,6 @@ fn panel(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| anyhow!("plot: {e}"))?;
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    let (pw, ph) = (
-        (px.end - px.start).max(1) as usize,
-        (py.end - py.start).max(1) as f64,
-    );
-    let pts: Vec<Vec<(f64, f64)>> = ls
-        .iter()
-        .map(|l| decimate(&traj.t[..end], &l.signal.values[..end], pw))
-        .collect();
     for (l, pts) in ls.iter().zip(&pts) {
         let c = colour(l.index);
         let style = c.stroke_width(if l.dashed { 2 } else { 3 });
@@ -249,14 +261,9 @@ fn panel(
                     + PathElement::new(vec![c2, d2], s)
             });
     }
-    let chars = ls.iter().map(|l| l.label.len()).max().unwrap_or(0) as f64;
-    let (bw, bh) = (
-        (chars * 12.0 + 70.0) / pw as f64,
-        (ls.len() as f64 * 26.0 + 20.0) / ph,
-    );
     chart
         .configure_series_labels()
-        .position(legend_position(&pts, (0.0, t_end), (lo, hi), bw, bh))
+        .position(legend)
         .label_font(("sans-serif", 20))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)

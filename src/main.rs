@@ -3,6 +3,7 @@
 
 mod atomic;
 mod design_cmd;
+mod export;
 mod fmu_archive;
 
 use anyhow::Result;
@@ -28,12 +29,15 @@ struct Cli {
 enum Command {
     /// Design the observer and controller for a TS model (default: the paper's example).
     Design(design_cmd::DesignArgs),
+    /// Export the controller and plant as FMI 2.0 co-simulation FMUs (controller.fmu, plant.fmu).
+    Export(export::ExportArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
         Command::Design(args) => design_cmd::run(&args),
+        Command::Export(args) => export::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,272 @@
+//! `tsfmu export [MODEL.toml] [--design design.json] --out DIR`: the controller and plant FMUs.
+//!
+//! Each .fmu holds modelDescription.xml (rendered from the same `describe` table the binary
+//! builds at fmi2Instantiate), `binaries/<platform>/<modelIdentifier>.so` (embedded by build.rs),
+//! `resources/` (model.toml, and design.json for the controller) and `documentation/index.html`.
+//! The archives are deterministic, so the same inputs give byte-identical files.
+
+use crate::fmu_archive::{zip_bytes, Entry};
+use crate::{atomic, fmu_binaries, load_model};
+use anyhow::{bail, Context, Result};
+use controller_model::{published_design, ControllerData};
+use model_description::{format_f64, render, Kind, ModelInfo, ScalarVariable};
+use plant_model::PlantData;
+use std::path::{Path, PathBuf};
+use ts_model::TsModel;
+
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// The TS model file (TOML); default: the paper's example (59)-(62).
+    pub model: Option<PathBuf>,
+    /// The design file (from `tsfmu design`) made for this model file. Default: the model's
+    /// published gains if it has them, else a design is run with the default options.
+    #[arg(long)]
+    pub design: Option<PathBuf>,
+    /// Folder to write controller.fmu and plant.fmu into (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// FMI 2.0 platform folder of the embedded binaries (build.rs builds them for the host).
+fn platform() -> Result<&'static str> {
+    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
+        Ok("linux64")
+    } else {
+        bail!("tsfmu export packages Linux x86-64 binaries only (FMI 2.0 platform linux64)")
+    }
+}
+
+/// The design file bytes to ship and a sentence saying where the gains came from.
+fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, String, String)> {
+    if let Some(p) = design {
+        let bytes =
+            std::fs::read(p).with_context(|| format!("cannot read design file {}", p.display()))?;
+        let origin = p.display().to_string();
+        return Ok((bytes, format!("gains from {origin}"), origin));
+    }
+    if let Some(file) = published_design(model) {
+        let how = format!(
+            "gains: the published gains of model {} (no design run, not certified by tsfmu; \
+             `tsfmu design --use-published-gains` verifies them)",
+            model.name
+        );
+        return Ok((
+            controller_model::design_json(&file),
+            how,
+            "the published gains".into(),
+        ));
+    }
+    let d = ts_design::design(model, &ts_design::DesignOptions::default())
+        .with_context(|| format!("designing the controller for model {}", model.name))?;
+    if !d.passed() {
+        bail!(
+            "the design for model {} failed: {}",
+            model.name,
+            d.failures.join("; ")
+        );
+    }
+    let how = format!(
+        "gains: model {} has no published gains, designed now with the default options \
+         (lambda = {})",
+        model.name, d.lambda
+    );
+    Ok((
+        controller_model::design_json(&d.file),
+        how,
+        "the design run by export".into(),
+    ))
+}
+
+/// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one).
+pub fn run(args: &ExportArgs) -> Result<()> {
+    let model = load_model(args.model.as_ref())?;
+    let model_origin = args
+        .model
+        .as_ref()
+        .map_or("the built-in paper example".to_string(), |p| {
+            p.display().to_string()
+        });
+    let (design_bytes, how, design_origin) = choose_design(&model, args.design.as_deref())?;
+    let ctrl =
+        ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
+    let controller = controller_fmu(&ctrl, fmu_binaries::CONTROLLER)?;
+    let plant = match model.plant {
+        Some(_) => {
+            let data = PlantData::from_text(&model.source, &model_origin)?;
+            Some(plant_fmu(&data, fmu_binaries::PLANT)?)
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
+    println!("{how}");
+    let path = args.out.join("controller.fmu");
+    atomic::write(&path, &controller)?;
+    println!("wrote {} ({} bytes)", path.display(), controller.len());
+    match plant {
+        Some(bytes) => {
+            let path = args.out.join("plant.fmu");
+            atomic::write(&path, &bytes)?;
+            println!("wrote {} ({} bytes)", path.display(), bytes.len());
+        }
+        None => println!("model {} has no [plant] section: no plant.fmu", model.name),
+    }
+    Ok(())
+}
+
+/// The controller .fmu bytes for validated model data and the controller binary.
+pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
+    let d = data.description()?;
+    let readings = [
+        "Observer (31): x_hat' = A_z x_hat + B_z u + G1 (y - C x_hat) - G2 N with the output \
+         line y_hat = C x_hat; the model error psi is unknown to the observer and dropped \
+         (NOTES.md).",
+        "Injection (19): N = -alpha ||P21|| P21^-1 e/||e|| for e = y - C x_hat != 0, else 0, so \
+         -G2 N drives y_hat toward y. The published example gives no P21; P21 = I is used \
+         (for n_y = 1 the injection does not depend on P21).",
+        "Gains (32): G1 = T^-1 [A_j^12; A_j^22 - A_j^s], G2 = T^-1 [0; I]. The paper's published \
+         G1 = [1.5; 11.5] differs from (32)'s [1.5; 11] (NOTES.md); this FMU uses the gains of \
+         resources/design.json.",
+        "Controller (34): u = -K_z x_hat = -sum_i h_i(z) K_i x_hat, with z the premise computed \
+         from the current input y (direct feedthrough y -> u).",
+        "Time discretisation: over a communication step [t, t + h] the observer holds y (the \
+         input at the step) and u (the output at t, the value the plant received) and takes \
+         ceil(h/dt) sub-steps. injection = 1 (implicit, Acary-Brogliato) is the default: an \
+         explicit step chatters with amplitude about alpha dt and settles at an offset at 1 ms.",
+    ];
+    let intro = format!(
+        "Sliding-mode observer and fuzzy controller for the TS model <b>{}</b> ({}), as an FMI \
+         2.0 co-simulation FMU. Gains: {}.",
+        html(&data.model.name),
+        html(&data.model.description),
+        html(&format!("{:?}", data.gains().source).to_lowercase()),
+    );
+    let doc = documentation(&d.info, &d.variables, &intro, &readings);
+    package(
+        &d.info,
+        &d.variables,
+        binary,
+        vec![
+            (
+                controller_model::MODEL_FILE,
+                data.model_toml.as_bytes().to_vec(),
+            ),
+            (controller_model::DESIGN_FILE, data.design_json.clone()),
+        ],
+        doc,
+    )
+}
+
+/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
+pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
+    let d = data.description()?;
+    let readings = [
+        "Plant (1): x' = f(x, u) + R xi(x, u), y = C x, with f, xi and the parameters of the \
+         model file's [plant]; for the paper this is (59) with xi = c x2, c = 0.5 (NOTES.md: \
+         the loop also stabilises with c = -0.5 and c = 0).",
+        "Integration: u is held over each communication step, which is split into ceil(h/dt) \
+         equal classic RK4 sub-steps. Measured on the paper's plant under a 10 ms held state \
+         feedback over 1 s: error 5.5e-8 at dt = 1e-2, 3.5e-9 at 5e-3, 2.3e-10 at 2.5e-3 \
+         (ratio 15-16 per halving, 4th order); at the default dt = 1e-4 it is at rounding level.",
+    ];
+    let intro = format!(
+        "The nonlinear plant of the model <b>{}</b> ({}), as an FMI 2.0 co-simulation FMU.",
+        html(&data.model.name),
+        html(&data.model.description)
+    );
+    let doc = documentation(&d.info, &d.variables, &intro, &readings);
+    package(
+        &d.info,
+        &d.variables,
+        binary,
+        vec![(plant_model::MODEL_FILE, data.model_toml.as_bytes().to_vec())],
+        doc,
+    )
+}
+
+fn package(
+    info: &ModelInfo,
+    vars: &[ScalarVariable],
+    binary: &[u8],
+    resources: Vec<(&str, Vec<u8>)>,
+    doc: String,
+) -> Result<Vec<u8>> {
+    let xml = render(info, vars)
+        .with_context(|| format!("rendering modelDescription.xml of {}", info.model_name))?;
+    let file = |name: String, bytes: Vec<u8>| Entry {
+        name,
+        bytes,
+        executable: false,
+    };
+    let mut entries = vec![
+        file("modelDescription.xml".into(), xml.into_bytes()),
+        file("documentation/index.html".into(), doc.into_bytes()),
+        Entry {
+            name: format!("binaries/{}/{}.so", platform()?, info.model_identifier),
+            bytes: binary.to_vec(),
+            executable: true,
+        },
+    ];
+    for (name, bytes) in resources {
+        entries.push(file(format!("resources/{name}"), bytes));
+    }
+    zip_bytes(entries)
+}
+
+fn html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// documentation/index.html: what the FMU is, the paper reading it implements, its variables.
+fn documentation(
+    info: &ModelInfo,
+    vars: &[ScalarVariable],
+    intro: &str,
+    readings: &[&str],
+) -> String {
+    let mut s = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\"><title>{0}</title></head>\n\
+         <body>\n<h1>{0}</h1>\n<p>{intro}</p>\n<p>Binary <code>{1}</code>, GUID <code>{2}</code>, \
+         generated by {3}. Default experiment: 0 to 10 s, step 1 ms.</p>\n",
+        html(&info.model_name),
+        html(&info.model_identifier),
+        html(&info.guid),
+        html(info.generation_tool.as_deref().unwrap_or("tsfmu")),
+    );
+    s += "<h2>Reading of the paper</h2>\n<ul>\n";
+    for r in readings {
+        s += &format!("<li>{}</li>\n", html(r));
+    }
+    s += "</ul>\n<h2>Variables</h2>\n<table border=\"1\">\n<tr><th>name</th><th>vr</th>\
+          <th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th>\
+          <th>description</th></tr>\n";
+    for v in vars {
+        let (ty, unit) = match &v.kind {
+            Kind::Real(a) => ("Real", a.unit.clone().unwrap_or_default()),
+            Kind::Integer(_) => ("Integer", String::new()),
+            Kind::Boolean { .. } => ("Boolean", String::new()),
+        };
+        let start = match v.start_value() {
+            Some(model_description::Start::Real(x)) => format_f64(x),
+            Some(model_description::Start::Integer(i)) => i.to_string(),
+            Some(model_description::Start::Boolean(b)) => b.to_string(),
+            None => String::new(),
+        };
+        s += &format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{ty}</td><td>{}</td>\
+             <td>{}</td><td>{}</td></tr>\n",
+            html(&v.name),
+            v.value_reference,
+            v.causality,
+            v.variability,
+            html(&start),
+            html(&unit),
+            html(v.description.as_deref().unwrap_or("")),
+        );
+    }
+    s += "</table>\n</body>\n</html>\n";
+    s
+}

@@ -36,10 +36,16 @@ fn model_description(id: &str, vars: &[(&str, &str, Option<&str>)], cs: bool) ->
         let initial = initial
             .map(|i| format!(" initial=\"{i}\""))
             .unwrap_or_default();
+        // Names starting with i_ / b_ are Integer / Boolean parameters.
+        let (elem, zero) = match name.get(..2) {
+            Some("i_") => ("Integer", "0"),
+            Some("b_") => ("Boolean", "false"),
+            _ => ("Real", "0"),
+        };
         let start = if *causality == "output" && initial.is_empty() {
-            ""
+            String::new()
         } else {
-            " start=\"0\""
+            format!(" start=\"{zero}\"")
         };
         let variability = if *causality == "parameter" {
             "fixed"
@@ -48,7 +54,7 @@ fn model_description(id: &str, vars: &[(&str, &str, Option<&str>)], cs: bool) ->
         };
         s += &format!(
             "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"{causality}\" \
-             variability=\"{variability}\"{initial}><Real{start}/></ScalarVariable>\n"
+             variability=\"{variability}\"{initial}><{elem}{start}/></ScalarVariable>\n"
         );
     }
     s += "  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n";
@@ -238,4 +244,33 @@ fn a_bad_grid_is_refused_before_opening_anything() {
         e.contains("communication step") && !e.contains("nowhere"),
         "{e}"
     );
+}
+
+#[test]
+fn integer_and_boolean_start_values_must_fit_their_type() {
+    let ctrl = &[
+        ("y[1]", "input", None),
+        ("u[1]", "output", None),
+        ("i_mode", "parameter", None),
+        ("b_on", "parameter", None),
+    ];
+    let (c, p) = pair("types", PLANT, ctrl);
+    let with = |name: &str, v: f64| SimOptions {
+        overrides_controller: vec![(name.to_string(), v)],
+        ..SimOptions::default()
+    };
+    let e = err(&c, &p, &with("i_mode", 0.5));
+    assert!(
+        e.contains("`i_mode` is an Integer") && e.contains("0.5"),
+        "{e}"
+    );
+    let e = err(&c, &p, &with("i_mode", 3e9));
+    assert!(e.contains("`i_mode` is an Integer"), "{e}");
+    let e = err(&c, &p, &with("b_on", 2.0));
+    assert!(e.contains("`b_on` is a Boolean, give 0 or 1"), "{e}");
+    // Values that fit pass the check (and the run stops at the missing binary).
+    for (n, v) in [("i_mode", -3.0), ("b_on", 1.0)] {
+        let e = err(&c, &p, &with(n, v));
+        assert!(e.contains("cannot load its binary"), "{n} = {v}: {e}");
+    }
 }

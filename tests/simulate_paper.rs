@@ -79,27 +79,17 @@ fn family(traj: &Trajectory, src: Source, base: &str) -> Vec<Vec<f64>> {
     f.iter().map(|(_, s)| s.values.clone()).collect()
 }
 
-#[test]
-fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
+/// Largest |co-simulation - monolithic| over x, x_hat, u of a Jacobi run, after checking that
+/// both have the same communication points.
+fn jacobi_vs_monolithic(
+    opts: &SimOptions,
+    gains: &ts_model::design_file::ControllerGains,
+    mono_opts: &ts_model::runtime::closed_loop::SimOptions,
+) -> f64 {
     let (c, p) = paper_fmus();
-    let (h, stop) = (1e-3, 2.0);
-    let opts = SimOptions {
-        step: h,
-        stop,
-        coupling: Coupling::Jacobi,
-        ..SimOptions::default()
-    };
-    let co = simulate(c, p, &opts).unwrap();
-
+    let co = simulate(c, p, opts).unwrap();
     let model = ts_model::TsModel::paper();
-    let gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
-    let mono_opts = ts_model::runtime::closed_loop::SimOptions {
-        h,
-        t_end: stop,
-        ..Default::default()
-    };
-    let mono = ts_model::runtime::closed_loop::simulate(&model, &gains, &mono_opts).unwrap();
-
+    let mono = ts_model::runtime::closed_loop::simulate(&model, gains, mono_opts).unwrap();
     assert_eq!(co.len(), mono.len());
     let (x, xh, u) = (
         family(&co, Source::Plant, "x"),
@@ -116,10 +106,80 @@ fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
         }
         worst = worst.max((u[0][k] - mono.u_at(k)[0]).abs());
     }
+    worst
+}
+
+#[test]
+fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
+    let (h, stop) = (1e-3, 2.0);
+    let opts = SimOptions {
+        step: h,
+        stop,
+        coupling: Coupling::Jacobi,
+        ..SimOptions::default()
+    };
+    let model = ts_model::TsModel::paper();
+    let gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
+    let mono = ts_model::runtime::closed_loop::SimOptions {
+        h,
+        t_end: stop,
+        ..Default::default()
+    };
+    let worst = jacobi_vs_monolithic(&opts, &gains, &mono);
     eprintln!("largest |co-simulation - monolithic| over x, x_hat, u: {worst:e}");
     assert!(
         worst < 1e-12,
         "co-simulation and monolithic loop differ by {worst:e}"
+    );
+}
+
+#[test]
+fn start_values_of_every_type_reach_the_paper_fmus() {
+    use ts_model::runtime::Injection;
+    // A Real (alpha, x0[1], the plant's c) and an Integer (injection) start value.
+    let (h, stop) = (2e-3, 1.0);
+    let opts = SimOptions {
+        step: h,
+        stop,
+        coupling: Coupling::Jacobi,
+        overrides_controller: vec![
+            ("alpha".into(), 20.0),
+            ("injection".into(), Injection::Explicit.code() as f64),
+        ],
+        overrides_plant: vec![("x0[1]".into(), -0.5), ("c".into(), -0.5)],
+        ..SimOptions::default()
+    };
+    let model = ts_model::TsModel::paper();
+    let mut gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
+    gains.alpha = 20.0;
+    let mono = ts_model::runtime::closed_loop::SimOptions {
+        h,
+        t_end: stop,
+        x0: Some(vec![-0.5, 0.5]),
+        injection: Injection::Explicit,
+        parameters: vec![("c".into(), -0.5)],
+        ..Default::default()
+    };
+    let worst = jacobi_vs_monolithic(&opts, &gains, &mono);
+    assert!(worst < 1e-12, "differ by {worst:e}");
+    // Not the default run: the overrides changed the trajectory.
+    let default_mono = ts_model::runtime::closed_loop::SimOptions {
+        h,
+        t_end: stop,
+        ..Default::default()
+    };
+    let plain = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
+    assert!(jacobi_vs_monolithic(&opts, &plain, &default_mono) > 1e-3);
+
+    let (c, p) = paper_fmus();
+    let bad = SimOptions {
+        overrides_controller: vec![("injection".into(), 1.5)],
+        ..SimOptions::default()
+    };
+    let e = format!("{:#}", simulate(c, p, &bad).unwrap_err());
+    assert!(
+        e.contains("`injection` is an Integer") && e.contains("1.5"),
+        "{e}"
     );
 }
 

@@ -112,10 +112,23 @@ impl FmuSlave {
     pub fn set_start_values(&mut self, values: &[(String, f64)]) -> Result<()> {
         let all = &self.import.model_description().model_variables.variables;
         for (name, vr, value) in resolve_start_values(&self.label, all, values)? {
-            let r = Common::set_real(&mut self.instance, &[vr], &[value]);
+            let (r, function) = match value {
+                Start::Real(v) => (
+                    Common::set_real(&mut self.instance, &[vr], &[v]),
+                    "fmi2SetReal",
+                ),
+                Start::Integer(v) => (
+                    Common::set_integer(&mut self.instance, &[vr], &[v]),
+                    "fmi2SetInteger",
+                ),
+                Start::Boolean(v) => (
+                    Common::set_boolean(&mut self.instance, &[vr], &[v as i32]),
+                    "fmi2SetBoolean",
+                ),
+            };
             check(r, &self.instance_name).with_context(|| {
                 format!(
-                    "{}: fmi2SetReal of start value `{name}` = {value}",
+                    "{}: {function} of start value `{name}` = {value:?}",
                     self.label
                 )
             })?;
@@ -124,12 +137,21 @@ impl FmuSlave {
     }
 }
 
-/// (name, value reference, value) of each start value, after checking that it can be set.
+/// A start value converted to the variable's type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// (name, value reference, value) of each start value, after checking that it can be set and
+/// that the number fits the variable's type (an Integer must be a whole number, a Boolean 0 or 1).
 fn resolve_start_values<'a>(
     label: &str,
     all: &[ScalarVariable],
     values: &'a [(String, f64)],
-) -> Result<Vec<(&'a str, u32, f64)>> {
+) -> Result<Vec<(&'a str, u32, Start)>> {
     let mut out = Vec::with_capacity(values.len());
     for (name, value) in values {
         let Some(sv) = all.iter().find(|v| &v.name == name) else {
@@ -147,10 +169,24 @@ fn resolve_start_values<'a>(
         };
         settable(sv)
             .map_err(|why| anyhow!("{label}: cannot set start value of `{name}`: {why}"))?;
-        if !value.is_finite() {
-            bail!("{label}: start value of `{name}` must be finite, got {value}");
+        let v = *value;
+        if !v.is_finite() {
+            bail!("{label}: start value of `{name}` must be finite, got {v}");
         }
-        out.push((name.as_str(), sv.value_reference, *value));
+        let start = match sv.elem {
+            ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration => {
+                if v.fract() != 0.0 || v < i32::MIN as f64 || v > i32::MAX as f64 {
+                    bail!("{label}: `{name}` is an Integer, {v} is not a whole 32-bit number");
+                }
+                Start::Integer(v as i32)
+            }
+            ScalarVariableElement::Boolean(_) if v == 0.0 || v == 1.0 => Start::Boolean(v == 1.0),
+            ScalarVariableElement::Boolean(_) => {
+                bail!("{label}: `{name}` is a Boolean, give 0 or 1 (not {v})")
+            }
+            _ => Start::Real(v),
+        };
+        out.push((name.as_str(), sv.value_reference, start));
     }
     Ok(out)
 }
@@ -158,8 +194,8 @@ fn resolve_start_values<'a>(
 /// FMI 2.0 allows setting, before initialisation, inputs, parameters, and variables with
 /// initial = exact or approx (never constants).
 fn settable(sv: &ScalarVariable) -> Result<(), String> {
-    if !matches!(sv.elem, ScalarVariableElement::Real(_)) {
-        return Err("it is not a Real".into());
+    if matches!(sv.elem, ScalarVariableElement::String) {
+        return Err("it is a String".into());
     }
     if sv.variability == Some(Variability::Constant) {
         return Err("it is a constant".into());

@@ -217,3 +217,49 @@ fn gauss_seidel_run_of_fig1_starts_where_the_paper_says_and_converges() {
         simulate::csv::write_csv(&d.join("paper_gs.csv"), &traj).unwrap();
     }
 }
+
+#[derive(clap::Parser)]
+struct Cli {
+    #[command(flatten)]
+    args: simulate::SimulateArgs,
+}
+
+#[test]
+fn the_simulate_command_writes_csv_and_png() {
+    use clap::Parser;
+    let (c, p) = paper_fmus();
+    let dir = c.parent().unwrap().join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, png) = (dir.join("run.csv"), dir.join("run.png"));
+    let cli = Cli::try_parse_from([
+        "simulate".as_ref(),
+        c.as_os_str(),
+        p.as_os_str(),
+        "--stop".as_ref(),
+        "0.5".as_ref(),
+        "--coupling".as_ref(),
+        "jacobi".as_ref(),
+        "--set-controller".as_ref(),
+        "alpha=18".as_ref(),
+        "--set-plant".as_ref(),
+        "x0[2]=0.25".as_ref(),
+        "--csv".as_ref(),
+        csv.as_os_str(),
+        "--png".as_ref(),
+        png.as_os_str(),
+        "--quiet".as_ref(),
+    ])
+    .unwrap();
+    assert_eq!(cli.args.coupling, Coupling::Jacobi);
+    assert_eq!(cli.args.set_controller, [("alpha".to_string(), 18.0)]);
+    simulate::run_cli(&cli.args).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 502);
+    assert_eq!(text.lines().nth(1).unwrap(), "0.0,1.0,0.25,0.0,0.0,0.0");
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    // A malformed override is a parse error naming it.
+    let e = Cli::try_parse_from(["simulate", "a.fmu", "b.fmu", "--set-plant", "x0[1]:1"])
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("NAME=VALUE"), "{e}");
+}

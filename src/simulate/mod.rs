@@ -50,7 +50,8 @@ pub struct SimOptions {
     /// Stop time [s]; the run starts at 0.
     pub stop: f64,
     pub coupling: Coupling,
-    /// Start values set before initialisation, e.g. `("alpha", 16.0)`.
+    /// Start values set before initialisation, e.g. `("alpha", 16.0)`; Integer variables take
+    /// whole numbers (`("injection", 1.0)`), Boolean ones 0 or 1.
     pub overrides_controller: Vec<(String, f64)>,
     /// Start values set before initialisation, e.g. `("x0[1]", 1.0)`.
     pub overrides_plant: Vec<(String, f64)>,

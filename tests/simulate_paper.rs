@@ -1,6 +1,5 @@
-//! The paper's example (Section IV, Fig. 1) end to end: the real controller and plant FMU binaries
-//! (built and embedded by build.rs), packaged here with the published gains (63)-(64) the way
-//! `tsfmu export` ships the default model, co-simulated by `simulate()`.
+//! End to end: the FMUs written by `tsfmu export` (the paper's example of Section IV with the
+//! published gains (63)-(64), and examples/three_state.toml), co-simulated by `simulate()`.
 //!
 //! With Jacobi coupling the master does what ts-model's monolithic closed loop does (u_k and y_k
 //! held over [t_k, t_k + h]), so the two must agree to round-off; Gauss-Seidel must still converge.
@@ -13,65 +12,31 @@ mod atomic;
 mod simulate;
 
 use simulate::{simulate, Coupling, SimOptions, Source, Trajectory};
-use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::sync::OnceLock;
 
-fn zip(path: &Path, entries: &[(&str, &[u8])]) {
-    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    for (name, bytes) in entries {
-        z.start_file(*name, zip::write::SimpleFileOptions::default())
-            .unwrap();
-        z.write_all(bytes).unwrap();
+/// `tsfmu export [model] --out <dir>`: the FMUs exactly as users get them.
+fn export(model: Option<&str>, name: &str) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("tsfmu-simulate-{name}-{}", std::process::id()));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tsfmu"));
+    cmd.arg("export").arg("--out").arg(&dir);
+    if let Some(m) = model {
+        cmd.arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(m));
     }
-    z.finish().unwrap();
+    let out = cmd.output().expect("running tsfmu export");
+    assert!(
+        out.status.success(),
+        "tsfmu export failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (dir.join("controller.fmu"), dir.join("plant.fmu"))
 }
 
-/// (controller.fmu, plant.fmu) of the paper example with the published gains.
+/// (controller.fmu, plant.fmu) of the paper example with the published gains (63)-(64).
 fn paper_fmus() -> &'static (PathBuf, PathBuf) {
     static FMUS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
-    FMUS.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("tsfmu-simulate-paper-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let binary = |p: &str| {
-            let b = std::fs::read(p).unwrap();
-            assert!(
-                b.len() > 1000,
-                "{p} is not a real FMU binary (was TSFMU_FMU_DIR set to stubs?)"
-            );
-            b
-        };
-
-        let cd = controller_model::ControllerData::paper_default();
-        let d = cd.description().unwrap();
-        let xml = model_description::render(&d.info, &d.variables).unwrap();
-        let so = format!("binaries/linux64/{}.so", controller_model::MODEL_IDENTIFIER);
-        let c = dir.join("controller.fmu");
-        zip(
-            &c,
-            &[
-                ("modelDescription.xml", xml.as_bytes()),
-                (&so, &binary(env!("TSFMU_CONTROLLER_SO"))),
-                ("resources/model.toml", cd.model_toml.as_bytes()),
-                ("resources/design.json", &cd.design_json),
-            ],
-        );
-
-        let pd = plant_model::PlantData::paper_default();
-        let d = pd.description().unwrap();
-        let xml = model_description::render(&d.info, &d.variables).unwrap();
-        let so = format!("binaries/linux64/{}.so", plant_model::MODEL_IDENTIFIER);
-        let p = dir.join("plant.fmu");
-        zip(
-            &p,
-            &[
-                ("modelDescription.xml", xml.as_bytes()),
-                (&so, &binary(env!("TSFMU_PLANT_SO"))),
-                ("resources/model.toml", pd.model_toml.as_bytes()),
-            ],
-        );
-        (c, p)
-    })
+    FMUS.get_or_init(|| export(None, "paper"))
 }
 
 fn family(traj: &Trajectory, src: Source, base: &str) -> Vec<Vec<f64>> {
@@ -79,34 +44,52 @@ fn family(traj: &Trajectory, src: Source, base: &str) -> Vec<Vec<f64>> {
     f.iter().map(|(_, s)| s.values.clone()).collect()
 }
 
-/// Largest |co-simulation - monolithic| over x, x_hat, u of a Jacobi run, after checking that
-/// both have the same communication points.
-fn jacobi_vs_monolithic(
+/// Largest |co-simulation - monolithic| over x, x_hat, u of a Jacobi run of `fmus` (made for
+/// `model`), after checking that both have the same communication points and sizes.
+fn jacobi_vs(
+    fmus: &(PathBuf, PathBuf),
+    model: &ts_model::TsModel,
     opts: &SimOptions,
     gains: &ts_model::design_file::ControllerGains,
     mono_opts: &ts_model::runtime::closed_loop::SimOptions,
 ) -> f64 {
-    let (c, p) = paper_fmus();
-    let co = simulate(c, p, opts).unwrap();
-    let model = ts_model::TsModel::paper();
-    let mono = ts_model::runtime::closed_loop::simulate(&model, gains, mono_opts).unwrap();
+    assert_eq!(opts.coupling, Coupling::Jacobi);
+    let co = simulate(&fmus.0, &fmus.1, opts).unwrap();
+    let mono = ts_model::runtime::closed_loop::simulate(model, gains, mono_opts).unwrap();
     assert_eq!(co.len(), mono.len());
     let (x, xh, u) = (
         family(&co, Source::Plant, "x"),
         family(&co, Source::Controller, "x_hat"),
         family(&co, Source::Controller, "u"),
     );
-    assert_eq!((x.len(), xh.len(), u.len()), (2, 2, 1));
+    let (nx, nu) = (model.nx(), model.nu());
+    assert_eq!((x.len(), xh.len(), u.len()), (nx, nx, nu));
     let mut worst = 0.0f64;
     for k in 0..co.len() {
         assert_eq!(co.t[k], mono.t[k], "t at row {k}");
-        for i in 0..2 {
+        for i in 0..nx {
             worst = worst.max((x[i][k] - mono.x_at(k)[i]).abs());
             worst = worst.max((xh[i][k] - mono.x_hat_at(k)[i]).abs());
         }
-        worst = worst.max((u[0][k] - mono.u_at(k)[0]).abs());
+        for j in 0..nu {
+            worst = worst.max((u[j][k] - mono.u_at(k)[j]).abs());
+        }
     }
     worst
+}
+
+fn jacobi_vs_monolithic(
+    opts: &SimOptions,
+    gains: &ts_model::design_file::ControllerGains,
+    mono_opts: &ts_model::runtime::closed_loop::SimOptions,
+) -> f64 {
+    jacobi_vs(
+        paper_fmus(),
+        &ts_model::TsModel::paper(),
+        opts,
+        gains,
+        mono_opts,
+    )
 }
 
 #[test]
@@ -262,4 +245,52 @@ fn the_simulate_command_writes_csv_and_png() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("NAME=VALUE"), "{e}");
+}
+
+#[test]
+fn a_three_state_two_input_model_runs_and_matches_the_monolithic_loop() {
+    let fmus = export(Some("examples/three_state.toml"), "three");
+    // The gains `tsfmu export` designed, as shipped in the controller FMU.
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmus.0).unwrap()).unwrap();
+    let mut json = String::new();
+    std::io::Read::read_to_string(
+        &mut archive.by_name("resources/design.json").unwrap(),
+        &mut json,
+    )
+    .unwrap();
+    let design: ts_model::design_file::DesignFile = serde_json::from_str(&json).unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/three_state.toml"),
+    )
+    .unwrap();
+    let model = ts_model::file::parse_model(&text, "examples/three_state.toml").unwrap();
+    assert_eq!((model.nx(), model.nu(), model.ny()), (3, 2, 2));
+
+    let (h, stop) = (1e-3, 1.0);
+    let opts = SimOptions {
+        step: h,
+        stop,
+        coupling: Coupling::Jacobi,
+        ..SimOptions::default()
+    };
+    let mono = ts_model::runtime::closed_loop::SimOptions {
+        h,
+        t_end: stop,
+        ..Default::default()
+    };
+    let worst = jacobi_vs(&fmus, &model, &opts, &design.gains, &mono);
+    assert!(worst < 1e-12, "differ by {worst:e}");
+
+    let traj = simulate(
+        &fmus.0,
+        &fmus.1,
+        &SimOptions {
+            stop,
+            ..SimOptions::default()
+        },
+    )
+    .unwrap();
+    let csv = simulate::csv::to_csv(&traj).unwrap();
+    assert_eq!(csv.lines().next().unwrap(), "t,x1,x2,x3,xh1,xh2,xh3,u1,u2");
+    assert_eq!(csv.lines().count(), 1002);
 }

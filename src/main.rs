@@ -4,7 +4,9 @@
 mod atomic;
 mod design_cmd;
 mod export;
+mod fig1;
 mod fmu_archive;
+mod simulate;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -29,6 +31,10 @@ struct Cli {
 enum Command {
     /// Design the observer and controller for a TS model (default: the paper's example).
     Design(design_cmd::DesignArgs),
+    /// Co-simulate a controller FMU with a plant FMU with the built-in master (CSV, PNG).
+    Simulate(simulate::SimulateArgs),
+    /// The whole job on the paper example: design, export both FMUs, co-simulate, Fig. 1 PNG.
+    Fig1(fig1::Fig1Args),
     /// Export the controller and plant as FMI 2.0 co-simulation FMUs (controller.fmu, plant.fmu).
     Export(export::ExportArgs),
 }
@@ -38,6 +44,8 @@ fn main() -> ExitCode {
     let result: Result<()> = match cli.command {
         Command::Design(args) => design_cmd::run(&args),
         Command::Export(args) => export::run(&args),
+        Command::Simulate(args) => simulate::run_cli(&args),
+        Command::Fig1(args) => fig1::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,139 @@
+//! `tsfmu fig1 [--out DIR]`: the whole job on the embedded paper example, as in Fig. 1:
+//! design -> export both FMUs -> co-simulate with the built-in master -> CSV and PNG.
+//!
+//! Fig. 1 uses the published gains (63)-(64); the designed gains run beside them with the same plant.
+
+use crate::export::{controller_fmu, plant_fmu};
+use crate::simulate::{self, plot, Source, Trajectory};
+use crate::atomic;
+use anyhow::{Context, Result};
+use controller_model::{design_json, published_design, ControllerData};
+use plant_model::PlantData;
+use std::path::{Path, PathBuf};
+use ts_model::design_file::DesignFile;
+use ts_model::TsModel;
+
+#[derive(clap::Args)]
+pub struct Fig1Args {
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Communication step h of the co-simulation [s].
+    #[arg(long, default_value_t = 1e-3)]
+    pub step: f64,
+    /// Stop time [s].
+    #[arg(long, default_value_t = 10.0)]
+    pub stop: f64,
+}
+
+const ORIGIN: &str = "the built-in paper example";
+
+pub fn run(args: &Fig1Args) -> Result<()> {
+    let model = TsModel::paper();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
+    let out = |name: &str| args.out.join(name);
+
+    let design = ts_design::design(&model, &ts_design::DesignOptions::default())?
+        .require_passed()
+        .context("designing the controller for the paper example")?;
+    let design_path = out("design.json");
+    atomic::write(&design_path, &design_json(&design.file))?;
+    println!("design:      {} (designed gains, certified; report: `tsfmu design`)", design_path.display());
+
+    let published = published_design(&model).context("the paper example has published gains")?;
+    let plant_path = out("plant.fmu");
+    let plant = PlantData::from_text(&model.source, ORIGIN)?;
+    atomic::write(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
+    println!("plant:       {}", plant_path.display());
+    let published_path = out("controller.fmu");
+    write_controller(&model, &published, "the published gains", &published_path)?;
+    println!("controller:  {} (published gains (63)-(64))", published_path.display());
+    let designed_path = out("controller_designed.fmu");
+    write_controller(&model, &design.file, "design.json", &designed_path)?;
+    println!("controller:  {} (designed gains)", designed_path.display());
+
+    let opts = simulate::SimOptions {
+        step: args.step,
+        stop: args.stop,
+        progress: true,
+        ..simulate::SimOptions::default()
+    };
+    let runs = [
+        ("published gains (63)-(64)", &published, &published_path, "fig1.csv"),
+        ("designed gains", &design.file, &designed_path, "fig1_designed.csv"),
+    ];
+    let mut trajs = Vec::new();
+    for (label, file, fmu, csv) in runs {
+        let traj = simulate::simulate(fmu, &plant_path, &opts)
+            .with_context(|| format!("co-simulating with the {label}"))?;
+        simulate::csv::write_csv(&out(csv), &traj)?;
+        println!("csv:         {} ({label})", out(csv).display());
+        summary(label, file, &traj)?;
+        trajs.push((label, traj));
+    }
+    let png = out("fig1.png");
+    plot::write_comparison_png(
+        &png,
+        "Fig. 1: states of the controlled nonlinear system (59), x(0) = [1, 0.5], x_hat(0) = 0",
+        plot::Run { label: trajs[0].0, traj: &trajs[0].1 },
+        plot::Run { label: trajs[1].0, traj: &trajs[1].1 },
+    )?;
+    println!("figure:      {}", png.display());
+    Ok(())
+}
+
+fn write_controller(model: &TsModel, file: &DesignFile, origin: &str, path: &Path) -> Result<()> {
+    let data = ControllerData::from_bytes(&model.source, ORIGIN, &design_json(file), origin)?;
+    atomic::write(path, &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?)
+}
+
+/// ||x(t)|| at every row, from the plant's outputs x[i].
+fn state_norms(traj: &Trajectory) -> Vec<f64> {
+    let x = traj.family(Source::Plant, "x");
+    (0..traj.len())
+        .map(|k| x.iter().map(|(_, s)| s.values[k].powi(2)).sum::<f64>().sqrt())
+        .collect()
+}
+
+/// The settling time: the last time ||x|| is above 2 % of ||x(0)||.
+pub fn settling_time(t: &[f64], norms: &[f64]) -> f64 {
+    let band = 0.02 * norms.first().copied().unwrap_or(0.0);
+    match norms.iter().rposition(|n| *n > band) {
+        Some(k) if k + 1 < t.len() => t[k + 1],
+        Some(k) => t[k],
+        None => t.first().copied().unwrap_or(0.0),
+    }
+}
+
+fn summary(label: &str, file: &DesignFile, traj: &Trajectory) -> Result<()> {
+    let norms = state_norms(traj);
+    let g = &file.gains;
+    let k: Vec<String> = g.k.iter().enumerate().map(|(i, k)| format!("K{} = {:?}", i + 1, k)).collect();
+    println!(
+        "  {label}: G1 = {:?}, {}, alpha = {}",
+        g.g1,
+        k.join(", "),
+        g.alpha
+    );
+    println!(
+        "  {label}: settling time (2 % of ||x(0)||) = {:.3} s, ||x({})|| = {:.3e}",
+        settling_time(&traj.t, &norms),
+        traj.t.last().copied().unwrap_or(0.0),
+        norms.last().copied().unwrap_or(f64::NAN)
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::settling_time;
+
+    #[test]
+    fn settling_time_is_first_time_after_last_excursion() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let n = [1.0, 0.5, 0.03, 0.01, 0.001];
+        assert_eq!(settling_time(&t, &n), 3.0);
+        assert_eq!(settling_time(&t, &[1.0, 1.0, 1.0, 1.0, 1.0]), 4.0);
+    }
+}

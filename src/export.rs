@@ -22,7 +22,7 @@ pub struct ExportArgs {
     /// published gains if it has them, else a design is run with the default options.
     #[arg(long)]
     pub design: Option<PathBuf>,
-    /// Folder to write controller.fmu and plant.fmu into (created if missing).
+    /// Folder to write controller.fmu, plant.fmu and closed_loop.ssp into (created if missing).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -77,7 +77,8 @@ fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, Str
     ))
 }
 
-/// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one).
+/// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one), and with
+/// both DIR/closed_loop.ssp.
 pub fn run(args: &ExportArgs) -> Result<()> {
     let model = load_model(args.model.as_ref())?;
     let model_origin = args
@@ -108,6 +109,11 @@ pub fn run(args: &ExportArgs) -> Result<()> {
             let path = args.out.join("plant.fmu");
             atomic::write(&path, &bytes)?;
             println!("wrote {} ({} bytes)", path.display(), bytes.len());
+            // Both FMUs wired as the built-in master couples them (src/ssp.rs).
+            let ssp = crate::ssp::closed_loop_ssp(&controller, &bytes, &[], &[])?;
+            let path = args.out.join("closed_loop.ssp");
+            atomic::write(&path, &ssp)?;
+            println!("wrote {} ({} bytes)", path.display(), ssp.len());
         }
         None => println!("model {} has no [plant] section: no plant.fmu", model.name),
     }

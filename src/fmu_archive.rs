@@ -53,7 +53,7 @@ mod tests {
         let b = zip_bytes(sample().into_iter().rev().collect()).unwrap();
         assert_eq!(a, b);
         let mut z = zip::ZipArchive::new(Cursor::new(a)).unwrap();
-        let names: Vec<String> = (0..z.len()).map(|i| z.by_index(i).unwrap().name().to_string()).collect();
+        let names: Vec<String> = (0..z.len()).map(|i| z.by_index(i).unwrap().name().unwrap().to_string()).collect();
         assert_eq!(names, ["modelDescription.xml", "resources/model.toml"]);
     }
 

@@ -7,6 +7,7 @@ mod export;
 mod fig1;
 mod fmu_archive;
 mod simulate;
+mod ssp;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

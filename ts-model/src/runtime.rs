@@ -30,6 +30,16 @@ pub enum StepError {
     },
     #[error("communication step h = {0} must be finite and >= 0")]
     BadStep(f64),
+    #[error(
+        "communication step h = {h} needs {needed:e} sub-steps of dt = {dt} (at most {limit:e} \
+         per step): use shorter communication steps or a larger dt"
+    )]
+    TooManySubsteps {
+        h: f64,
+        dt: f64,
+        needed: f64,
+        limit: f64,
+    },
     #[error("{quantity} reached norm {norm:e} during the step (limit {limit:e}): diverging")]
     Diverged {
         quantity: &'static str,
@@ -64,6 +74,24 @@ pub(crate) fn check_len(
             got: v.len(),
         })
     }
+}
+
+/// Most internal sub-steps one step call may take (about 0.1-1 s of work): a longer step is
+/// refused instead of blocking the caller (an FMU host) for minutes or hours.
+pub const MAX_SUBSTEPS: f64 = 1e6;
+
+/// [`StepError::TooManySubsteps`] if covering `h` needs more than [`MAX_SUBSTEPS`] of `dt`.
+pub(crate) fn check_substeps(h: f64, dt: f64) -> Result<(), StepError> {
+    let needed = (h / dt).ceil();
+    if needed > MAX_SUBSTEPS {
+        return Err(StepError::TooManySubsteps {
+            h,
+            dt,
+            needed,
+            limit: MAX_SUBSTEPS,
+        });
+    }
+    Ok(())
 }
 
 /// Number of sub-steps of at most `dt` that cover `h` exactly (h/n each); a slack of 1e-9

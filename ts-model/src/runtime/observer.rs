@@ -9,7 +9,7 @@
 //! (34): u = -K_z x_hat = -sum_i h_i(z) K_i x_hat.
 
 use super::linalg::{mat_vec, mat_vec_add, norm, sym_eigen};
-use super::{check_finite, check_len, substeps, StepError};
+use super::{check_finite, check_len, check_substeps, substeps, StepError};
 use crate::design_file::{ControllerGains, Rows};
 use crate::expr::Expr;
 use crate::TsModel;
@@ -163,6 +163,10 @@ pub struct ObserverController {
     r: Vec<f64>,
     q: Vec<f64>,
     en: Vec<f64>,
+    /// The y that z, h, A_z, B_z were last computed from (bit patterns), when `sched_ok`: the
+    /// master calls control() and step() with the same y, so the schedule is computed once.
+    sched_y: Vec<u64>,
+    sched_ok: bool,
 }
 
 /// Rows -> row-major, checking the shape.
@@ -327,6 +331,8 @@ impl ObserverController {
             r: vec![0.0; ny],
             q: vec![0.0; ny],
             en: vec![0.0; ny],
+            sched_y: vec![0; ny],
+            sched_ok: false,
         };
         oc.prepare()?;
         Ok(oc)
@@ -492,7 +498,12 @@ impl ObserverController {
     }
 
     /// z = premise(y), h_i(z), A_z, B_z.
+    /// They depend on y only, so an unchanged y (same bits) reuses the last result.
     fn schedule(&mut self, y: &[f64]) -> Result<(), StepError> {
+        if self.sched_ok && self.sched_y.iter().zip(y).all(|(b, v)| *b == v.to_bits()) {
+            return Ok(());
+        }
+        self.sched_ok = false;
         for (zj, ex) in self.z.iter_mut().zip(&self.premise) {
             *zj = ex.eval(y);
         }
@@ -514,6 +525,10 @@ impl ObserverController {
                 *acc += hi * bij;
             }
         }
+        for (b, v) in self.sched_y.iter_mut().zip(y) {
+            *b = v.to_bits();
+        }
+        self.sched_ok = true;
         Ok(())
     }
 
@@ -565,6 +580,7 @@ impl ObserverController {
         if h == 0.0 {
             return Ok(());
         }
+        check_substeps(h, self.active.dt)?;
         self.schedule(y)?;
         let (nx, nu) = (self.nx, self.nu);
         mat_vec(&self.bz, nx, nu, u, &mut self.bu);
@@ -661,6 +677,13 @@ impl ObserverController {
     /// Newton on 1/g - 1 (linear in rho for n_y = 1, where this is a clamp), kept in the bracket.
     fn solve_implicit_error(&mut self, dt: f64) {
         let ny = self.ny;
+        if ny == 1 {
+            // Scalar M = dt mu > 0: the same root in closed form, e+ = r - M sign(e+), i.e.
+            // e+ = 0 if |r| <= M else r - M sign(r) (no division, no iteration).
+            let (m, r) = (dt * self.mu[0], self.r[0]);
+            self.en[0] = if r.abs() <= m { 0.0 } else { r - m.copysign(r) };
+            return;
+        }
         for i in 0..ny {
             self.q[i] = (0..ny).map(|k| self.vecs[k * ny + i] * self.r[k]).sum();
         }

@@ -6,7 +6,7 @@
 //! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
 
 use super::linalg::{mat_vec_add, norm};
-use super::{check_finite, check_len, substeps, StepError};
+use super::{check_finite, check_len, check_substeps, substeps, StepError};
 use crate::expr::Expr;
 use crate::TsModel;
 
@@ -278,6 +278,7 @@ impl Plant {
         if h == 0.0 {
             return Ok(());
         }
+        check_substeps(h, self.dt)?;
         let nx = self.nx;
         self.rhs.vars[nx..nx + self.nu].copy_from_slice(u);
         self.xw.copy_from_slice(x);

@@ -29,7 +29,11 @@ fuzz_target!(|data: &[u8]| {
     };
     let a = e.eval(&values);
     let b = e.eval(&values);
-    assert_eq!(a.to_bits(), b.to_bits(), "eval is not deterministic for {src:?}");
+    assert_eq!(
+        a.to_bits(),
+        b.to_bits(),
+        "eval is not deterministic for {src:?}"
+    );
     if let Some(c) = e.constant() {
         assert!(
             c.to_bits() == a.to_bits() || (c.is_nan() && a.is_nan()),

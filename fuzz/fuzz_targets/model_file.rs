@@ -33,14 +33,20 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(mut plant) = Plant::new(&model) {
         let mut xs = x.clone();
         let _ = plant.step(&mut xs, &u, 1e-3);
-        assert!(xs.iter().all(|v| v.is_finite()), "a plant step left a non-finite state");
+        assert!(
+            xs.iter().all(|v| v.is_finite()),
+            "a plant step left a non-finite state"
+        );
     }
     if let Some(gains) = published_gains(&model) {
         if let Ok(mut oc) = ObserverController::new(&model, &gains) {
             let (y, mut uo, mut xh) = (vec![0.3; ny], vec![0.0; nu], x.clone());
             let _ = oc.control(&y, &xh, &mut uo);
             let _ = oc.step(&mut xh, &y, &uo, 1e-3);
-            assert!(xh.iter().all(|v| v.is_finite()), "an observer step left a non-finite state");
+            assert!(
+                xh.iter().all(|v| v.is_finite()),
+                "an observer step left a non-finite state"
+            );
         }
     }
 });

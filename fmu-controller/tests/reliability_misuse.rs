@@ -1,0 +1,28 @@
+//! The misuse matrix of tests/reliability/MISUSE.md on the controller FMU, in-process.
+#![cfg(not(target_vendor = "apple"))]
+
+#[path = "reliability_common/mod.rs"]
+#[macro_use]
+mod reliability_common;
+
+use reliability_common::matrix::run_all;
+use reliability_common::Target;
+
+fn target() -> Target {
+    let d = controller_model::ControllerData::paper_default()
+        .description()
+        .unwrap();
+    Target::new(
+        fmi_api!(tsfmu_controller),
+        "tsfmu_controller",
+        d.info.guid,
+        &d.variables,
+    )
+}
+
+#[test]
+fn every_misuse_returns_the_documented_status_and_logs_why() {
+    let (ran, skipped) = run_all(&target());
+    eprintln!("controller: {ran} misuse cases passed; skipped: {skipped:#?}");
+    assert!(ran > 300, "only {ran} cases ran");
+}

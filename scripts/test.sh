@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# All the tests: installs what is missing, builds the workspace (release: the FMUs are release
-# binaries and the closed-loop tests are faster), runs the Rust tests, then the fmpy tests (pytest).
+# All the tests: installs what is missing, then runs the Rust tests (release: the FMUs are release
+# binaries and the closed-loop tests are faster) and the fmpy tests (pytest) against the built CLI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 export TSFMU_PYTHON="$PWD/.venv/bin/python"
-cargo build --release --workspace --all-targets
+cargo build --release -p tsfmu
 cargo test --release --workspace
 .venv/bin/python -m pytest -q tests

@@ -3,6 +3,7 @@
 //! crate as a table of pointers, an instance with a recording logger, and the variable table.
 #![allow(dead_code)]
 
+pub mod checks;
 pub mod matrix;
 
 use fmi2_export::model_description::{BaseType, Causality, ScalarVariable, Variability};

@@ -333,7 +333,8 @@ fn three_state_dir(tag: &str, digest_override: Option<&str>) -> std::path::PathB
         "model_digest": digest,
         "gains": {
             "source": "designed",
-            "g1": [[0.5, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            // Shortest round-trip digits that serde_json's default float parser gets 1 ulp off.
+            "g1": [[0.39642182114883195, 0.0], [1.2887775250272981, 0.0], [0.0, 1.0]],
             "g2": [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
             "k": [k(1.0), k(2.0), k(3.0), k(4.0)],
             "alpha": 4.0,
@@ -360,6 +361,11 @@ fn resources_select_model_and_design() {
     assert_eq!(
         f.reals(&[l.k_at(2, 1, 2), l.p21 + 1, l.alpha]),
         [3.0, 0.5, 4.0]
+    );
+    assert_eq!(
+        f.reals(&[l.g1, l.g1 + 2]),
+        [0.39642182114883195, 1.2887775250272981],
+        "design.json values are parsed exactly"
     );
     assert_eq!(f.exit_init(), OK);
     assert_eq!(f.reals(&[l.e_y, l.e_y + 1]), [0.25, -0.5], "x_hat0 = 0");

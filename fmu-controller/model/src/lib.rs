@@ -18,6 +18,8 @@ pub use data::{
     check_design, design_json, published_design, ControllerData, DataError, DigestMismatch,
     DESIGN_FILE, MODEL_FILE,
 };
+/// The 34 FMI 2.0 functions the FMU binaries export (for checks of a built binary).
+pub use fmi2_export::FUNCTION_NAMES;
 pub use model::ObserverController;
 pub use table::{describe, guid, injection_codes, Layout, MODEL_IDENTIFIER};
 

@@ -191,11 +191,11 @@ impl PlantFmu {
         Ok(())
     }
 
-    /// fmi2SetReal(u_k), fmi2DoStep(t_k, h) per step; returns the final x1 + x2.
+    /// fmi2SetReal(u_k), fmi2DoStep(t_k, h_k) per step; returns the final x1 + x2.
     pub fn replay(&mut self, fig: &Fig1) -> Result<f64> {
         for k in 0..fig.steps() {
             self.fmu.set_real(&self.u, fig.u(k))?;
-            self.fmu.do_step(k as f64 * fig.h, fig.h)?;
+            self.fmu.do_step(fig.ts[k], fig.hs[k])?;
         }
         let mut x = vec![0.0; self.x.len()];
         self.fmu.get_real(&self.x, &mut x)?;

@@ -23,6 +23,10 @@ pub struct Fig1 {
     pub ys: Vec<f64>,
     /// u_k (n_u each), for replaying the plant.
     pub us: Vec<f64>,
+    /// t_k and h_k = t_{k+1} - t_k of the recorded grid: the plant (1) is open-loop unstable
+    /// (growth ~e^{6t}), so its replay must use the very same step sizes to stay on the run.
+    pub ts: Vec<f64>,
+    pub hs: Vec<f64>,
     pub x0: Vec<f64>,
     pub x_hat0: Vec<f64>,
 }
@@ -45,6 +49,8 @@ impl Fig1 {
             }
             us.extend_from_slice(tr.u_at(k));
         }
+        let ts = tr.t[..steps].to_vec();
+        let hs = (0..steps).map(|k| tr.t[k + 1] - tr.t[k]).collect();
         Fig1 {
             x0: tr.x_at(0).to_vec(),
             x_hat0: tr.x_hat_at(0).to_vec(),
@@ -53,6 +59,8 @@ impl Fig1 {
             h: opts.h,
             ys,
             us,
+            ts,
+            hs,
         }
     }
 
@@ -132,7 +140,7 @@ pub fn c_ref(fig: &Fig1, rc: &RefOc, mut seen: impl FnMut(usize, &[f64], &[f64])
 pub fn plant(fig: &Fig1, p: &mut Plant) -> f64 {
     let mut x = fig.x0.clone();
     for k in 0..fig.steps() {
-        p.step(&mut x, fig.u(k), fig.h).expect("finite");
+        p.step(&mut x, fig.u(k), fig.hs[k]).expect("finite");
     }
     x.iter().sum()
 }

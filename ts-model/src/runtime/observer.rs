@@ -8,7 +8,7 @@
 //!
 //! (34): u = -K_z x_hat = -sum_i h_i(z) K_i x_hat.
 
-use super::linalg::{mat_vec, mat_vec_add, norm, sym_eigen};
+use super::linalg::{mat_vec, norm, sym_eigen};
 use super::{check_finite, check_len, check_substeps, substeps, StepError};
 use crate::design_file::{ControllerGains, Rows};
 use crate::expr::Expr;
@@ -199,6 +199,25 @@ fn check_params_finite(name: &'static str, v: &[f64]) -> Result<(), ParamError> 
         }),
         None => Ok(()),
     }
+}
+
+/// The [`Data`] of the sub-steps, borrowing only the fields it names (so the scratch vectors
+/// can be borrowed mutably next to it).
+macro_rules! data {
+    ($s:ident) => {{
+        let (nx, ny) = ($s.nx, $s.ny);
+        Data {
+            c: &$s.c[..ny * nx],
+            az: &$s.az[..nx * nx],
+            bu: &$s.bu[..nx],
+            g1: &$s.active.g1[..nx * ny],
+            g2: &$s.active.g2[..nx * ny],
+            mbar: &$s.mbar[..ny * ny],
+            vecs: &$s.vecs[..ny * ny],
+            mu: &$s.mu[..ny],
+            alpha: $s.active.alpha,
+        }
+    }};
 }
 
 impl ObserverController {
@@ -587,12 +606,10 @@ impl ObserverController {
         self.xw.copy_from_slice(x_hat);
         let n = substeps(h, self.active.dt);
         let dt = h / n as f64;
-        for _ in 0..n {
-            match self.active.injection {
-                Injection::Explicit => self.euler_substep(y, dt, None),
-                Injection::BoundaryLayer => self.euler_substep(y, dt, Some(self.active.eps)),
-                Injection::Implicit => self.implicit_substep(y, dt),
-            }
+        match self.active.injection {
+            Injection::Explicit => self.euler_substeps(y, dt, n, None),
+            Injection::BoundaryLayer => self.euler_substeps(y, dt, n, Some(self.active.eps)),
+            Injection::Implicit => self.implicit_substeps(y, dt, n),
         }
         check_finite("x_hat (after the step)", &self.xw)?;
         let nrm = norm(&self.xw);
@@ -607,138 +624,257 @@ impl ObserverController {
         Ok(())
     }
 
-    /// e = y - C xw and xd = A_z xw + B_z u + G1 e: the linear part of (31).
-    fn linear_rhs(&mut self, y: &[f64]) {
+    /// n forward Euler sub-steps of (31); the injection -G2 N = G2 M e/||e|| (19), or with ||e||
+    /// replaced by max(||e||, eps) in the boundary layer.
+    fn euler_substeps(&mut self, y: &[f64], dt: f64, n: usize, eps: Option<f64>) {
         let (nx, ny) = (self.nx, self.ny);
-        mat_vec(&self.c, ny, nx, &self.xw, &mut self.e);
-        for (ei, yi) in self.e.iter_mut().zip(y) {
-            *ei = yi - *ei;
+        let d = data!(self);
+        if ny == 1 {
+            euler_loop_1(&d, y[0], dt, n, eps, &mut self.xw[..nx], &mut self.xd[..nx]);
+            return;
         }
-        mat_vec(&self.az, nx, nx, &self.xw, &mut self.xd);
-        for (d, bu) in self.xd.iter_mut().zip(&self.bu) {
-            *d += bu;
-        }
-        mat_vec_add(&self.active.g1, nx, ny, &self.e, &mut self.xd);
-    }
-
-    /// Forward Euler of (31); the injection -G2 N = G2 M e/||e|| (19), or with ||e|| replaced by
-    /// max(||e||, eps) in the boundary layer.
-    fn euler_substep(&mut self, y: &[f64], dt: f64, eps: Option<f64>) {
-        let (nx, ny) = (self.nx, self.ny);
-        self.linear_rhs(y);
-        let ne = norm(&self.e);
-        let denom = match eps {
-            Some(eps) => ne.max(eps),
-            None => ne,
-        };
-        if denom > 0.0 && self.active.alpha > 0.0 {
-            // r := M e / denom, then xd += G2 r.
-            mat_vec(&self.mbar, ny, ny, &self.e, &mut self.r);
-            for ri in &mut self.r {
-                *ri /= denom;
+        let (xw, xd, e, r) = (
+            &mut self.xw[..nx],
+            &mut self.xd[..nx],
+            &mut self.e[..ny],
+            &mut self.r[..ny],
+        );
+        for _ in 0..n {
+            linear_part(d.c, d.az, d.bu, d.g1, xw, y, e, xd);
+            let ne = norm(e);
+            let denom = match eps {
+                Some(eps) => ne.max(eps),
+                None => ne,
+            };
+            if denom > 0.0 && d.alpha > 0.0 {
+                // r := M e / denom, then xd += G2 r.
+                for (i, ri) in r.iter_mut().enumerate() {
+                    *ri = dot(&d.mbar[i * ny..(i + 1) * ny], e) / denom;
+                }
+                for (i, x) in xd.iter_mut().enumerate() {
+                    *x += dot(&d.g2[i * ny..(i + 1) * ny], r);
+                }
             }
-            mat_vec_add(&self.active.g2, nx, ny, &self.r, &mut self.xd);
-        }
-        for (x, d) in self.xw.iter_mut().zip(&self.xd) {
-            *x += dt * d;
+            for (x, v) in xw.iter_mut().zip(xd.iter()) {
+                *x += dt * v;
+            }
         }
     }
 
-    /// Implicit (Acary-Brogliato) sub-step: predictor w = x + dt (linear part), then with
+    /// n implicit (Acary-Brogliato) sub-steps: predictor w = x + dt (linear part), then with
     /// r = y - C w and M = dt alpha ||P21|| P21^-1 the next error solves e+ = r - M s,
     /// s in d||e+|| (C G2 = I), and x+ = w + dt G2 alpha ||P21|| P21^-1 s = w + G2 (r - e+).
-    fn implicit_substep(&mut self, y: &[f64], dt: f64) {
+    fn implicit_substeps(&mut self, y: &[f64], dt: f64, n: usize) {
         let (nx, ny) = (self.nx, self.ny);
-        self.linear_rhs(y);
-        for ((w, x), d) in self.w.iter_mut().zip(&self.xw).zip(&self.xd) {
-            *w = x + dt * d;
+        let d = data!(self);
+        let (xw, xd, w) = (&mut self.xw[..nx], &mut self.xd[..nx], &mut self.w[..nx]);
+        if ny == 1 {
+            implicit_loop_1(&d, y[0], dt, n, xw, xd, w);
+            return;
         }
-        mat_vec(&self.c, ny, nx, &self.w, &mut self.r);
-        for (ri, yi) in self.r.iter_mut().zip(y) {
-            *ri = yi - *ri;
-        }
-        if self.active.alpha > 0.0 {
-            self.solve_implicit_error(dt);
-        } else {
-            self.en.copy_from_slice(&self.r);
-        }
-        for i in 0..nx {
-            let mut acc = 0.0;
-            for j in 0..ny {
-                acc += self.active.g2[i * ny + j] * (self.r[j] - self.en[j]);
+        let (e, r) = (&mut self.e[..ny], &mut self.r[..ny]);
+        let (q, en) = (&mut self.q[..ny], &mut self.en[..ny]);
+        for _ in 0..n {
+            linear_part(d.c, d.az, d.bu, d.g1, xw, y, e, xd);
+            for i in 0..nx {
+                w[i] = xw[i] + dt * xd[i];
             }
-            self.xw[i] = self.w[i] + acc;
+            for j in 0..ny {
+                r[j] = y[j] - dot(&d.c[j * nx..(j + 1) * nx], w);
+            }
+            if d.alpha > 0.0 {
+                implicit_error(d.vecs, d.mu, dt, r, q, en);
+            } else {
+                en.copy_from_slice(r);
+            }
+            for i in 0..nx {
+                let g = &d.g2[i * ny..(i + 1) * ny];
+                let mut acc = 0.0;
+                for j in 0..ny {
+                    acc += g[j] * (r[j] - en[j]);
+                }
+                xw[i] = w[i] + acc;
+            }
         }
     }
+}
 
-    /// e+ from r: in the eigenbasis of M (q = V' r, d_i = dt mu_i), e+ = 0 if ||M^-1 r|| <= 1,
-    /// else e+ = (I + M/rho)^-1 r with rho = ||e+|| the root of g(rho) = ||(rho I + M)^-1 r|| = 1
-    /// (g decreases strictly, so the root is unique and lies in [||q|| - d_max, ||q|| - d_min]).
-    /// Newton on 1/g - 1 (linear in rho for n_y = 1, where this is a clamp), kept in the bracket.
-    fn solve_implicit_error(&mut self, dt: f64) {
-        let ny = self.ny;
-        if ny == 1 {
-            // Scalar M = dt mu > 0: the same root in closed form, e+ = r - M sign(e+), i.e.
-            // e+ = 0 if |r| <= M else r - M sign(r) (no division, no iteration).
-            let (m, r) = (dt * self.mu[0], self.r[0]);
-            self.en[0] = if r.abs() <= m { 0.0 } else { r - m.copysign(r) };
-            return;
+/// What the sub-steps read: C, the held A_z and B_z u, the gains, M = alpha ||P21|| P21^-1
+/// and its eigen-decomposition.
+struct Data<'a> {
+    c: &'a [f64],
+    az: &'a [f64],
+    bu: &'a [f64],
+    g1: &'a [f64],
+    g2: &'a [f64],
+    mbar: &'a [f64],
+    vecs: &'a [f64],
+    mu: &'a [f64],
+    alpha: f64,
+}
+
+// n_y = 1 (one measured output, as in the paper): e, r, e+ are scalars and G1, G2 columns.
+// Same operations in the same order as the general loops, but the vectors of length 1 and
+// their loops are gone; with them the sub-step cost ~1.6x the C reference (BENCHMARKS.md).
+// Index loops on purpose: the iterator chains compiled to slower code for these short rows.
+
+/// [`ObserverController::euler_substeps`] for n_y = 1; ||e|| = |e| exactly.
+#[allow(clippy::needless_range_loop)]
+fn euler_loop_1(
+    d: &Data,
+    y: f64,
+    dt: f64,
+    n: usize,
+    eps: Option<f64>,
+    xw: &mut [f64],
+    xd: &mut [f64],
+) {
+    let nx = xw.len();
+    let m = d.mbar[0];
+    for _ in 0..n {
+        let e = y - dot(d.c, xw);
+        for i in 0..nx {
+            xd[i] = dot(&d.az[i * nx..(i + 1) * nx], xw) + d.bu[i] + d.g1[i] * e;
         }
-        for i in 0..ny {
-            self.q[i] = (0..ny).map(|k| self.vecs[k * ny + i] * self.r[k]).sum();
+        let denom = match eps {
+            Some(eps) => e.abs().max(eps),
+            None => e.abs(),
+        };
+        if denom > 0.0 && d.alpha > 0.0 {
+            let r = m * e / denom;
+            for i in 0..nx {
+                xd[i] += d.g2[i] * r;
+            }
         }
-        let inside: f64 = self
-            .q
-            .iter()
-            .zip(&self.mu)
-            .map(|(q, m)| (q / (dt * m)).powi(2))
-            .sum();
-        if inside <= 1.0 {
-            self.en.fill(0.0);
-            return;
+        for i in 0..nx {
+            xw[i] += dt * xd[i];
         }
-        let qn = norm(&self.q);
-        let dmin = dt * self.mu.iter().copied().fold(f64::INFINITY, f64::min);
-        let dmax = dt * self.mu.iter().copied().fold(0.0, f64::max);
-        let (mut lo, mut hi) = ((qn - dmax).max(0.0), (qn - dmin).max(0.0));
-        let mut rho = if lo > 0.0 { lo } else { 0.5 * hi };
-        for _ in 0..100 {
-            if hi - lo <= 1e-15 * hi {
-                break;
-            }
-            let (mut g2, mut g3) = (0.0, 0.0);
-            for (q, m) in self.q.iter().zip(&self.mu) {
-                let t = q * q / (rho + dt * m).powi(2);
-                g2 += t;
-                g3 += t / (rho + dt * m);
-            }
-            let g = g2.sqrt();
-            let psi = 1.0 / g - 1.0;
-            if psi == 0.0 {
-                break;
-            }
-            if psi < 0.0 {
-                lo = rho;
-            } else {
-                hi = rho;
-            }
-            // d(1/g)/drho = g3 / g^3.
-            let next = rho - psi * g * g2 / g3;
-            let next = if next > lo && next < hi {
-                next
-            } else {
-                0.5 * (lo + hi)
-            };
-            if (next - rho).abs() <= 1e-15 * hi {
-                rho = next;
-                break;
-            }
+    }
+}
+
+/// [`ObserverController::implicit_substeps`] for n_y = 1: e+ = r - M sign(e+) in closed form.
+#[allow(clippy::needless_range_loop)]
+fn implicit_loop_1(
+    d: &Data,
+    y: f64,
+    dt: f64,
+    n: usize,
+    xw: &mut [f64],
+    xd: &mut [f64],
+    w: &mut [f64],
+) {
+    let nx = xw.len();
+    let m = dt * d.mu[0];
+    for _ in 0..n {
+        let e = y - dot(d.c, xw);
+        for i in 0..nx {
+            xd[i] = dot(&d.az[i * nx..(i + 1) * nx], xw) + d.bu[i] + d.g1[i] * e;
+        }
+        for i in 0..nx {
+            w[i] = xw[i] + dt * xd[i];
+        }
+        let r = y - dot(d.c, w);
+        let en = if d.alpha <= 0.0 {
+            r
+        } else if r.abs() <= m {
+            0.0
+        } else {
+            r - m.copysign(r)
+        };
+        for i in 0..nx {
+            xw[i] = w[i] + d.g2[i] * (r - en);
+        }
+    }
+}
+
+/// e+ from r (n_y > 1; n_y = 1 is the clamp of [`implicit_loop_1`]): in the eigenbasis of M
+/// (q = V' r, d_i = dt mu_i), e+ = 0 if ||M^-1 r|| <= 1, else e+ = (I + M/rho)^-1 r with
+/// rho = ||e+|| the root of g(rho) = ||(rho I + M)^-1 r|| = 1 (g decreases strictly, so the root
+/// is unique and lies in [||q|| - d_max, ||q|| - d_min]). Newton on 1/g - 1, kept in the bracket.
+fn implicit_error(vecs: &[f64], mu: &[f64], dt: f64, r: &[f64], q: &mut [f64], en: &mut [f64]) {
+    let ny = r.len();
+    for i in 0..ny {
+        q[i] = (0..ny).map(|k| vecs[k * ny + i] * r[k]).sum();
+    }
+    let inside: f64 = q.iter().zip(mu).map(|(q, m)| (q / (dt * m)).powi(2)).sum();
+    if inside <= 1.0 {
+        en.fill(0.0);
+        return;
+    }
+    let qn = norm(q);
+    let dmin = dt * mu.iter().copied().fold(f64::INFINITY, f64::min);
+    let dmax = dt * mu.iter().copied().fold(0.0, f64::max);
+    let (mut lo, mut hi) = ((qn - dmax).max(0.0), (qn - dmin).max(0.0));
+    let mut rho = if lo > 0.0 { lo } else { 0.5 * hi };
+    for _ in 0..100 {
+        if hi - lo <= 1e-15 * hi {
+            break;
+        }
+        let (mut g2, mut g3) = (0.0, 0.0);
+        for (q, m) in q.iter().zip(mu) {
+            let t = q * q / (rho + dt * m).powi(2);
+            g2 += t;
+            g3 += t / (rho + dt * m);
+        }
+        let g = g2.sqrt();
+        let psi = 1.0 / g - 1.0;
+        if psi == 0.0 {
+            break;
+        }
+        if psi < 0.0 {
+            lo = rho;
+        } else {
+            hi = rho;
+        }
+        // d(1/g)/drho = g3 / g^3.
+        let next = rho - psi * g * g2 / g3;
+        let next = if next > lo && next < hi {
+            next
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - rho).abs() <= 1e-15 * hi {
             rho = next;
+            break;
         }
-        for i in 0..ny {
-            self.en[i] = (0..ny)
-                .map(|l| self.vecs[i * ny + l] * rho * self.q[l] / (rho + dt * self.mu[l]))
-                .sum();
-        }
+        rho = next;
+    }
+    for i in 0..ny {
+        en[i] = (0..ny)
+            .map(|l| vecs[i * ny + l] * rho * q[l] / (rho + dt * mu[l]))
+            .sum();
+    }
+}
+
+/// a . b over the first a.len() entries, as an index loop: for the handful of entries here
+/// this compiles to a tighter loop than the zip/sum iterator chain.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for i in 0..a.len() {
+        acc += a[i] * b[i];
+    }
+    acc
+}
+
+/// e = y - C x and xd = A_z x + B_z u + G1 e: the linear part of (31).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn linear_part(
+    c: &[f64],
+    az: &[f64],
+    bu: &[f64],
+    g1: &[f64],
+    x: &[f64],
+    y: &[f64],
+    e: &mut [f64],
+    xd: &mut [f64],
+) {
+    let (nx, ny) = (x.len(), e.len());
+    for j in 0..ny {
+        e[j] = y[j] - dot(&c[j * nx..(j + 1) * nx], x);
+    }
+    for i in 0..nx {
+        xd[i] = dot(&az[i * nx..(i + 1) * nx], x) + bu[i] + dot(&g1[i * ny..(i + 1) * ny], e);
     }
 }

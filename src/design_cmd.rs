@@ -1,7 +1,7 @@
 //! `tsfmu design [MODEL.toml] [--out design.json] [--verify-gains]`.
 
 use crate::{atomic, load_model};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use std::path::PathBuf;
 use ts_design::{BoundsChoice, DesignOptions};
 use ts_model::model::Objective;
@@ -68,8 +68,8 @@ pub fn run(args: &DesignArgs) -> Result<()> {
     if !design.passed() {
         bail!("design failed: {}", design.failures.join("; "));
     }
-    let json = serde_json::to_string_pretty(&design.file).context("serialising the design")?;
-    atomic::write(&args.out, json.as_bytes())?;
+    // The same bytes as `tsfmu export` and `tsfmu fig1` write, so GUIDs agree.
+    atomic::write(&args.out, &controller_model::design_json(&design.file))?;
     println!("wrote {}", args.out.display());
     Ok(())
 }

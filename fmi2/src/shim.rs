@@ -469,8 +469,10 @@ pub unsafe fn set_real<M: Model>(
     call::<M>(c, "fmi2SetReal", allowed::SET, |_, s| {
         let check = |s: &Inner<M>, slot: usize, x: f64| {
             let (lo, hi) = s.real_range[slot];
-            if x.is_nan() {
-                Err("NaN".to_string())
+            // No model here has a use for NaN or infinity; refusing them at the door keeps
+            // them out of every integrator.
+            if !x.is_finite() {
+                Err(format!("{x} is not a finite number"))
             } else if x < lo || x > hi {
                 Err(format!("outside [min, max] = [{lo}, {hi}]"))
             } else {

@@ -87,12 +87,6 @@ pub fn injection_codes() -> String {
         .join(", ")
 }
 
-/// [-MAX, MAX]: the layer then refuses an infinite input or parameter at fmi2SetReal with no
-/// effect (it refuses NaN anyway), instead of the model failing on it later.
-fn finite(v: ScalarVariable) -> ScalarVariable {
-    v.min(-f64::MAX).max(f64::MAX)
-}
-
 fn check_rows(
     model: &TsModel,
     name: &str,
@@ -155,7 +149,7 @@ pub fn describe(
     let mut v = Vec::new();
     for j in 0..ny {
         v.push(
-            finite(ScalarVariable::real(vy(j), l.y + j as u32))
+            ScalarVariable::real(vy(j), l.y + j as u32)
                 .input()
                 .start(0.0)
                 .describe(format!(
@@ -222,10 +216,10 @@ pub fn describe(
         for i in 0..nx {
             for j in 0..ny {
                 v.push(
-                    finite(ScalarVariable::real(
+                    ScalarVariable::real(
                         matrix_name(name, i + 1, j + 1),
                         vr0 + (i * ny + j) as u32,
-                    ))
+                    )
                     .tunable_parameter()
                     .start(m[i][j])
                     .describe(format!("{what}: row {}, column {}", xs[i], ys[j])),
@@ -237,7 +231,7 @@ pub fn describe(
         for k in 0..nu {
             for i in 0..nx {
                 v.push(
-                    finite(ScalarVariable::real(k_name(r, k, i), l.k_at(r, k, i)))
+                    ScalarVariable::real(k_name(r, k, i), l.k_at(r, k, i))
                         .tunable_parameter()
                         .start(kr[k][i])
                         .describe(format!(
@@ -252,7 +246,7 @@ pub fn describe(
         }
     }
     v.push(
-        finite(ScalarVariable::real("alpha", l.alpha))
+        ScalarVariable::real("alpha", l.alpha)
             .tunable_parameter()
             .start(gains.alpha)
             .min(0.0)
@@ -264,10 +258,10 @@ pub fn describe(
     for i in 0..ny {
         for j in 0..ny {
             v.push(
-                finite(ScalarVariable::real(
+                ScalarVariable::real(
                     matrix_name("P21", i + 1, j + 1),
                     l.p21 + (i * ny + j) as u32,
-                ))
+                )
                 .tunable_parameter()
                 .start(gains.p21[i][j])
                 .describe(format!(
@@ -279,14 +273,14 @@ pub fn describe(
     }
     for i in 0..nx {
         v.push(
-            finite(ScalarVariable::real(vx0(i), l.x_hat0 + i as u32))
+            ScalarVariable::real(vx0(i), l.x_hat0 + i as u32)
                 .parameter()
                 .start(0.0)
                 .describe(format!("initial observer estimate of state {}", xs[i])),
         );
     }
     v.push(
-        finite(ScalarVariable::real("dt", l.dt))
+        ScalarVariable::real("dt", l.dt)
             .parameter()
             .start(DEFAULT_DT)
             .min(1e-12)
@@ -297,7 +291,7 @@ pub fn describe(
             ),
     );
     v.push(
-        finite(ScalarVariable::real("eps", l.eps))
+        ScalarVariable::real("eps", l.eps)
             .parameter()
             .start(DEFAULT_EPS)
             .min(1e-300)

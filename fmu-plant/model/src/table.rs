@@ -55,12 +55,6 @@ impl Layout {
     }
 }
 
-/// [-MAX, MAX]: the layer then refuses an infinite input or parameter at fmi2SetReal with no
-/// effect (it refuses NaN anyway), instead of the model failing on it later.
-fn finite(v: ScalarVariable) -> ScalarVariable {
-    v.min(-f64::MAX).max(f64::MAX)
-}
-
 fn table_error(model: &TsModel, message: String) -> DataError {
     DataError::Table {
         model: model.name.clone(),
@@ -106,13 +100,10 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     let mut v = Vec::new();
     for k in 0..l.nu {
         v.push(
-            finite(ScalarVariable::real(
-                vector_name("u", k + 1),
-                l.u + k as u32,
-            ))
-            .input()
-            .start(0.0)
-            .describe(format!("plant input {} (held over each step)", us[k])),
+            ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32)
+                .input()
+                .start(0.0)
+                .describe(format!("plant input {} (held over each step)", us[k])),
         );
     }
     for j in 0..l.ny {
@@ -139,7 +130,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     }
     for i in 0..l.nx {
         v.push(
-            finite(ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32))
+            ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32)
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -164,7 +155,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
             format!("used in {}", used.join("; "))
         };
         v.push(
-            finite(ScalarVariable::real(name.clone(), l.params + n as u32))
+            ScalarVariable::real(name.clone(), l.params + n as u32)
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(
@@ -173,7 +164,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
         );
     }
     v.push(
-        finite(ScalarVariable::real("dt", l.dt))
+        ScalarVariable::real("dt", l.dt)
             .parameter()
             .start(DEFAULT_DT)
             .min(1e-12)

@@ -5,6 +5,7 @@ use crate::replay::Fig1;
 use anyhow::{anyhow, bail, Context, Result};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
 use std::collections::HashMap;
 use std::path::Path;
@@ -16,6 +17,8 @@ pub struct Fmu {
     inst: InstanceCS,
     _import: Fmi2Import,
     vrs: HashMap<String, u32>,
+    /// Every Real output, in modelDescription order (what the built-in master records).
+    pub outputs: Vec<u32>,
 }
 
 impl Fmu {
@@ -23,12 +26,17 @@ impl Fmu {
         let label = path.display().to_string();
         let import: Fmi2Import =
             fmi::import::from_path(path).map_err(|e| anyhow!("{label}: cannot import: {e}"))?;
-        let vrs = import
-            .model_description()
-            .model_variables
-            .variables
+        let all = &import.model_description().model_variables.variables;
+        let vrs = all
             .iter()
             .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        let outputs = all
+            .iter()
+            .filter(|v| {
+                v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_))
+            })
+            .map(|v| v.value_reference)
             .collect();
         let inst = import
             .instantiate_cs("bench", false, false)
@@ -38,6 +46,7 @@ impl Fmu {
             inst,
             _import: import,
             vrs,
+            outputs,
         })
     }
 

@@ -1,9 +1,273 @@
-use crate::{Ctx, Section};
-use anyhow::Result;
+//! 2. The whole Fig. 1 run (10 s at h = 1 ms): the built-in Rust master (`tsfmu simulate`, and
+//! the same loop in-process here), fmpy as the master of the same two FMUs, and a plain numpy
+//! simulation; plus where the time goes (FMI calls vs model work).
+
+use crate::{py, ratio, Ctx, Section};
+use anyhow::{anyhow, bail, Context, Result};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+use ts_model::runtime::closed_loop::{simulate, SimOptions};
+use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
+use ts_model::runtime::{Injection, Plant};
+use tsfmu_bench::fmu::Fmu;
+use tsfmu_bench::replay::{self, Fig1};
+use tsfmu_bench::timing::{adaptive_secs, min_secs, summary};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[arg(long, default_value_t = 3)]
+    pub rounds: usize,
+    /// Folder with controller.fmu and plant.fmu.
+    #[arg(long)]
+    pub fmus: PathBuf,
+    /// The tsfmu executable.
+    #[arg(long, default_value = "target/release/tsfmu")]
+    pub tsfmu: PathBuf,
+}
 
-pub fn run(_ctx: &Ctx, _a: &Args) -> Result<Section> {
-    anyhow::bail!("whole: not yet")
+/// The built-in master's Gauss-Seidel loop (src/simulate/master.rs) over the fmi crate, with
+/// every Real output of both FMUs recorded per step. Returns the final plant state x.
+fn fmu_master(ctrl: &mut Fmu, plant: &mut Fmu, steps: usize, h: f64) -> Result<Vec<f64>> {
+    let (py, cy) = (plant.vr("y[1]")?, ctrl.vr("y[1]")?);
+    let (cu, pu) = (ctrl.vr("u[1]")?, plant.vr("u[1]")?);
+    let (po, co) = (plant.outputs.clone(), ctrl.outputs.clone());
+    let row = po.len() + co.len();
+    let mut rows = vec![0.0; (steps + 1) * row];
+    let (mut y, mut u) = ([0.0], [0.0]);
+    let t_end = steps as f64 * h;
+    plant.reset()?;
+    ctrl.reset()?;
+    plant.init(t_end)?;
+    ctrl.init(t_end)?;
+    let mut exchange = |plant: &mut Fmu, ctrl: &mut Fmu, k: usize| -> Result<()> {
+        let r = &mut rows[k * row..(k + 1) * row];
+        plant.get_real(&po, &mut r[..po.len()])?;
+        ctrl.get_real(&co, &mut r[po.len()..])
+    };
+    plant.get_real(&[py], &mut y)?;
+    ctrl.set_real(&[cy], &y)?;
+    ctrl.get_real(&[cu], &mut u)?;
+    plant.set_real(&[pu], &u)?;
+    exchange(plant, ctrl, 0)?;
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let hk = ((k + 1) as f64 * h).min(t_end) - t;
+        plant.do_step(t, hk)?;
+        plant.get_real(&[py], &mut y)?;
+        ctrl.set_real(&[cy], &y)?;
+        ctrl.do_step(t, hk)?;
+        ctrl.get_real(&[cu], &mut u)?;
+        plant.set_real(&[pu], &u)?;
+        exchange(plant, ctrl, k + 1)?;
+    }
+    let xs = (1..=2)
+        .map(|i| plant.vr(&format!("x[{i}]")))
+        .collect::<Result<Vec<_>>>()?;
+    let mut x = vec![0.0; xs.len()];
+    plant.get_real(&xs, &mut x)?;
+    std::hint::black_box(&rows);
+    Ok(x)
+}
+
+/// `tsfmu simulate` as a process: (process wall, the loop time it reports).
+fn tsfmu_simulate(tsfmu: &Path, fmus: &Path) -> Result<(f64, f64)> {
+    let t0 = Instant::now();
+    let out = Command::new(tsfmu)
+        .arg("simulate")
+        .arg(fmus.join("controller.fmu"))
+        .arg(fmus.join("plant.fmu"))
+        .arg("--quiet")
+        .output()
+        .with_context(|| format!("running {}", tsfmu.display()))?;
+    let wall = t0.elapsed().as_secs_f64();
+    let err = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        bail!("tsfmu simulate failed ({}):\n{err}", out.status);
+    }
+    // "<N> communication steps in <X> s; ..."
+    let inner = err
+        .split(" communication steps in ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse::<f64>().ok())
+        .ok_or_else(|| anyhow!("tsfmu simulate did not report its loop time:\n{err}"))?;
+    Ok((wall, inner))
+}
+
+pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
+    let fig = Fig1::record();
+    let model = &fig.model;
+    let opts = SimOptions::default();
+    let steps = fig.steps();
+    let mut ctrl = Fmu::open(&a.fmus.join("controller.fmu"))?;
+    let mut plant = Fmu::open(&a.fmus.join("plant.fmu"))?;
+    let mut p = Plant::new(model)?;
+    let mut oc = fig.runtime(Injection::Implicit, DEFAULT_DT, DEFAULT_EPS);
+    let mut v: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+    let mut x_fmu = Vec::new();
+    let mut x_np = Vec::new();
+    for round in 0..a.rounds {
+        eprintln!("whole: round {}/{}", round + 1, a.rounds);
+        let rt = min_secs(3, || simulate(model, &fig.gains, &opts).expect("runs"));
+        let work_c = adaptive_secs(0.05, 0.3, || replay::runtime(&fig, &mut oc, |_, _, _| {}));
+        let work_p = adaptive_secs(0.05, 0.3, || replay::plant(&fig, &mut p));
+        let mut err = None;
+        let fm = min_secs(3, || {
+            match fmu_master(&mut ctrl, &mut plant, steps, fig.h) {
+                Ok(x) => x_fmu = x,
+                Err(e) => err = Some(e),
+            }
+        });
+        if let Some(e) = err {
+            return Err(e);
+        }
+        let (proc_wall, proc_loop) = (0..2)
+            .map(|_| tsfmu_simulate(&a.tsfmu, &a.fmus))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .fold((f64::INFINITY, f64::INFINITY), |(w, l), (w2, l2)| {
+                (w.min(w2), l.min(l2))
+            });
+        let fp = py::json(
+            &ctx.python,
+            "bench/python/fig1_fmpy.py",
+            &[
+                "--controller".into(),
+                a.fmus.join("controller.fmu").display().to_string(),
+                "--plant".into(),
+                a.fmus.join("plant.fmu").display().to_string(),
+                "--reps".into(),
+                "2".into(),
+            ],
+        )?;
+        let np = py::json(
+            &ctx.python,
+            "bench/python/loop_numpy.py",
+            &["--reps".into(), "1".into()],
+        )?;
+        x_np = np["x"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default();
+        let (fw, ff) = (py::f64_of(&fp, "wall_s")?, py::f64_of(&fp, "fmi_s")?);
+        let nw = py::f64_of(&np, "wall_s")?;
+        for (k, x) in [
+            ("runtime_s", rt),
+            ("model_work_s", work_c + work_p),
+            ("controller_work_s", work_c),
+            ("plant_work_s", work_p),
+            ("fmu_master_s", fm),
+            ("tsfmu_process_s", proc_wall),
+            ("tsfmu_loop_s", proc_loop),
+            ("fmpy_s", fw),
+            ("fmpy_in_calls_s", ff),
+            ("numpy_s", nw),
+            ("fmpy:tsfmu_loop", fw / proc_loop),
+            ("numpy:tsfmu_loop", nw / proc_loop),
+            ("numpy:tsfmu_process", nw / proc_wall),
+            ("fmpy:fmu_master", fw / fm),
+            ("fmu_master:runtime", fm / rt),
+        ] {
+            v.entry(k).or_default().push(x);
+        }
+    }
+    // All masters ran the same loop: the numpy one to rounding, the FMU one exactly.
+    let tr = simulate(model, &fig.gains, &opts)?;
+    let x_end = tr.x_at(tr.len() - 1).to_vec();
+    let d = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    Ok(report(&v, &x_end, &x_fmu, &x_np, d))
+}
+
+fn report(
+    v: &std::collections::BTreeMap<&str, Vec<f64>>,
+    x_end: &[f64],
+    x_fmu: &[f64],
+    x_np: &[f64],
+    d: impl Fn(&[f64], &[f64]) -> f64,
+) -> Section {
+    let s = |k: &str| summary(&v[k]);
+    let r = |k: &str| {
+        let x = s(k);
+        format!("{} ({}-{})", ratio(x.median), ratio(x.min), ratio(x.max))
+    };
+    let scale = |k: &str| {
+        let mut x = s(k);
+        x.min *= 1e3;
+        x.median *= 1e3;
+        x.max *= 1e3;
+        x
+    };
+    let n = v["runtime_s"].len();
+    let mut md = String::from("### 2. Whole Fig. 1 run (10 s, h = 1 ms, 10 000 steps)\n\n");
+    md += &format!("Wall time in ms, median (min-max) of {n} rounds.\n\n");
+    md += "| run | time [ms] | ratio |\n|---|---|---|\n";
+    for (name, k, rk) in [
+        (
+            "runtime loop in-process, no FMI (ts_model closed_loop)",
+            "runtime_s",
+            None,
+        ),
+        (
+            "  of which: controller replay (observer + (34))",
+            "controller_work_s",
+            None,
+        ),
+        ("  of which: plant replay (RK4)", "plant_work_s", None),
+        (
+            "built-in master loop over the FMUs, in-process (fmi crate)",
+            "fmu_master_s",
+            Some("fmu_master:runtime"),
+        ),
+        (
+            "`tsfmu simulate` loop (as it reports)",
+            "tsfmu_loop_s",
+            None,
+        ),
+        ("`tsfmu simulate` whole process", "tsfmu_process_s", None),
+        (
+            "fmpy master over the same FMUs",
+            "fmpy_s",
+            Some("fmpy:tsfmu_loop"),
+        ),
+        (
+            "  of which: inside fmpy's FMI calls",
+            "fmpy_in_calls_s",
+            None,
+        ),
+        (
+            "numpy loop (same discretisation)",
+            "numpy_s",
+            Some("numpy:tsfmu_loop"),
+        ),
+    ] {
+        md += &format!(
+            "| {name} | {} | {} |\n",
+            scale(k).show(1),
+            rk.map_or(String::new(), r)
+        );
+    }
+    md += &format!(
+        "\nRatios: the FMU master over the runtime loop; fmpy and numpy over the `tsfmu simulate` \
+         loop. numpy over the whole `tsfmu simulate` process: {}.\n\
+         Same trajectory: max |x(10) FMU master - runtime| = {:.1e}, numpy - runtime = {:.1e}.\n",
+        r("numpy:tsfmu_process"),
+        d(x_fmu, x_end),
+        d(x_np, x_end),
+    );
+    let json = json!(v
+        .iter()
+        .map(|(k, x)| (k.to_string(), summary(x).json()))
+        .collect::<serde_json::Map<_, _>>());
+    Section {
+        name: "whole",
+        markdown: md,
+        json,
+    }
 }

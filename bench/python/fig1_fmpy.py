@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""The Fig. 1 co-simulation of the two tsfmu FMUs with fmpy as the master, in the order of the
+built-in master (src/simulate/master.rs, Gauss-Seidel): plant.doStep, y -> controller,
+controller.doStep, u -> plant, then every Real output of both is read and stored.
+
+Prints one JSON line: wall_s (fastest of --reps loops, instantiation excluded), fmi_s (time
+inside the fmpy calls of that loop, measured in a separate instrumented loop), steps, final x.
+Usage: fig1_fmpy.py --controller C.fmu --plant P.fmu [--reps 3] [--t-end 10] [--h 1e-3]
+"""
+import argparse
+import json
+import math
+import shutil
+import time
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+
+class Fmu:
+    def __init__(self, path, name):
+        self.md = read_model_description(path)
+        self.dir = extract(path)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate()
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.outputs = [v.valueReference for v in self.md.modelVariables
+                        if v.causality == "output" and v.type == "Real"]
+        self.inputs = {v.name: v.valueReference for v in self.md.modelVariables
+                       if v.causality == "input"}
+
+    def init(self, stop):
+        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def loop(p, c, t_end, h, timed):
+    steps = int(math.ceil(t_end / h - 1e-9))
+    Y = sorted(c.inputs)  # controller inputs, each fed by the plant output of the same name
+    U = sorted(p.inputs)
+    y_from = [p.vr[n] for n in Y]
+    y_to = [c.inputs[n] for n in Y]
+    u_from = [c.vr[n] for n in U]
+    u_to = [p.inputs[n] for n in U]
+    pf, cf = p.fmu, c.fmu
+    rows = []
+    fmi = [0.0]
+    clock = time.perf_counter
+
+    def call(fn, *args):
+        if not timed:
+            return fn(*args)
+        t0 = clock()
+        r = fn(*args)
+        fmi[0] += clock() - t0
+        return r
+
+    y = call(pf.getReal, y_from)
+    call(cf.setReal, y_to, y)
+    u = call(cf.getReal, u_from)
+    call(pf.setReal, u_to, u)
+    rows.append(call(pf.getReal, p.outputs) + call(cf.getReal, c.outputs))
+    t0 = clock()
+    for k in range(steps):
+        t = min(k * h, t_end)
+        hk = min((k + 1) * h, t_end) - t
+        call(pf.doStep, t, hk)
+        y = call(pf.getReal, y_from)
+        call(cf.setReal, y_to, y)
+        call(cf.doStep, t, hk)
+        u = call(cf.getReal, u_from)
+        call(pf.setReal, u_to, u)
+        rows.append(call(pf.getReal, p.outputs) + call(cf.getReal, c.outputs))
+    wall = clock() - t0
+    return wall, fmi[0], steps, rows[-1]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--controller", required=True)
+    ap.add_argument("--plant", required=True)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--h", type=float, default=1e-3)
+    a = ap.parse_args()
+    t_open = time.perf_counter()
+    p, c = Fmu(a.plant, "plant"), Fmu(a.controller, "controller")
+    t_open = time.perf_counter() - t_open
+    best, fmi_s, last = float("inf"), None, None
+    for rep in range(a.reps + 1):
+        if rep:
+            p.fmu.reset()
+            c.fmu.reset()
+        p.init(a.t_end)
+        c.init(a.t_end)
+        timed = rep == a.reps  # the last loop is the instrumented one
+        wall, fmi, steps, last = loop(p, c, a.t_end, a.h, timed)
+        if timed:
+            fmi_s, timed_wall = fmi, wall
+        else:
+            best = min(best, wall)
+    x = [last[i] for i, vr in enumerate(p.outputs)
+         if p.md.modelVariables[[v.valueReference for v in p.md.modelVariables].index(vr)].name.startswith("x")]
+    p.close()
+    c.close()
+    print(json.dumps({"wall_s": best, "fmi_s": fmi_s, "instrumented_wall_s": timed_wall,
+                      "open_s": t_open, "steps": steps, "x": x}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,104 @@
+//! No heap allocation in the per-step FMI calls of the controller FMU: fmi2SetReal (y and a
+//! tunable parameter), fmi2GetReal (outputs, recomputed after the new y), fmi2SetInteger
+//! (injection) and fmi2DoStep, called through the exported C functions of the rlib, counted by
+//! a global allocator (issue #6: "no allocation inside doStep").
+#![cfg(all(
+    target_os = "linux",
+    any(target_arch = "x86_64", target_arch = "aarch64")
+))]
+
+extern crate tsfmu_controller as fmu_lib;
+
+mod common {
+    pub mod host;
+}
+
+use common::host::*;
+use controller_model::{ControllerData, Layout};
+use fmu_lib::*;
+use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
+use std::cell::Cell;
+use ts_model::runtime::Injection;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+/// Allocations made by `f` on this thread (other tests run on other threads).
+fn allocations(f: impl FnOnce()) -> usize {
+    let before = COUNT.with(Cell::get);
+    f();
+    COUNT.with(Cell::get) - before
+}
+
+#[test]
+fn stepping_the_controller_fmu_does_not_allocate() {
+    let d = ControllerData::paper_default();
+    let guid = d.description().unwrap().info.guid;
+    let l = Layout::of(&d.model);
+    let f = Inst::new(&guid, None);
+    f.init();
+    let c = f.c;
+    let outputs: Vec<u32> = (l.u..l.u + l.nu as u32)
+        .chain(l.x_hat..l.x_hat + l.nx as u32)
+        .chain(l.e_y..l.e_y + l.ny as u32)
+        .collect();
+    let mut out = vec![0.0; outputs.len()];
+    let (h, mut t) = (1e-3, 0.0f64);
+    let mut status = Vec::with_capacity(8 * 3 * 1000);
+    let n = allocations(|| {
+        for inj in Injection::ALL {
+            // SAFETY: c is a live, initialised instance; every pointer/length pair is valid.
+            unsafe {
+                status.push(fmi2SetInteger(c, &l.injection, 1, &inj.code()));
+                status.push(fmi2SetReal(c, &l.alpha, 1, &(16.0 + inj.code() as f64)));
+            }
+            for _ in 0..1000 {
+                let y = 0.5 * (3.0 * t).cos() + 0.1 * (17.0 * t).sin();
+                unsafe {
+                    status.push(fmi2SetReal(c, &l.y, 1, &y));
+                    status.push(fmi2GetReal(
+                        c,
+                        outputs.as_ptr(),
+                        outputs.len(),
+                        out.as_mut_ptr(),
+                    ));
+                    status.push(fmi2DoStep(c, t, h, 1));
+                }
+                t += h;
+            }
+        }
+    });
+    assert!(status.iter().all(|s| *s == OK), "{:?}", f.messages());
+    // The steps did something: the estimate moved away from x_hat0 = 0.
+    assert!(
+        out[l.nu..l.nu + l.nx].iter().any(|x| x.abs() > 1e-3),
+        "{out:?}"
+    );
+    assert_eq!(n, 0, "heap allocations in the per-step FMI calls");
+    // The counter counts (a refused call formats its message on the heap).
+    assert!(
+        allocations(|| unsafe {
+            fmi2DoStep(c, t, -1.0, 1);
+        }) > 0
+    );
+}

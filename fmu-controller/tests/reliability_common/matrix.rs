@@ -634,9 +634,8 @@ pub fn call(
         }
     };
     let msgs = inst.messages();
-    if inst.free_state(valid) != OK {
-        // fmi2FreeFMUstate(valid) is itself the case (state-free-*), or the call freed it.
-    }
+    // Fails (and logs) when the case itself freed `valid`; the case's messages are restored.
+    let _ = inst.free_state(valid);
     inst.sink.0.lock().unwrap().clear();
     inst.sink.0.lock().unwrap().extend(msgs);
     Ok(Outcome::Status(s))
@@ -755,7 +754,7 @@ pub fn run_all(t: &Target) -> (usize, Vec<String>) {
                     "{func} in {state}: refused as an illegal call sequence"
                 ));
             }
-            if !allowed_here && !(s == ERROR && illegal) {
+            if !allowed_here && (s != ERROR || !illegal) {
                 failures.push(format!(
                     "{func} in {state}: returned {} without logging an illegal call sequence ({:?})",
                     status_name(s),
@@ -807,10 +806,10 @@ pub fn run_all(t: &Target) -> (usize, Vec<String>) {
                             case.logs
                         ));
                     }
-                } else if matches!(outcome, Outcome::Status(s) if s == ERROR) {
-                    if !msgs.iter().any(|m| m.status == ERROR) {
-                        failures.push(format!("{}: fmi2Error without a message", case.name));
-                    }
+                } else if matches!(outcome, Outcome::Status(s) if s == ERROR)
+                    && !msgs.iter().any(|m| m.status == ERROR)
+                {
+                    failures.push(format!("{}: fmi2Error without a message", case.name));
                 }
             }
         }

@@ -10,8 +10,12 @@ fn main() {
         _ => Injection::Implicit,
     };
     let fig = Fig1::record();
-    let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);
-    let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
+    let dt: f64 = std::env::args()
+        .nth(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(DEFAULT_DT);
+    let mut oc = fig.runtime(inj, dt, DEFAULT_EPS);
+    let rc = fig.c_ref(inj, dt, DEFAULT_EPS);
     let c = std::env::args().nth(2).as_deref() == Some("c");
     let mut acc = 0.0;
     for _ in 0..300 {

@@ -1,5 +1,6 @@
 //! Experiment: a line-by-line Rust translation of bench/c/ref_step.c (implicit, n_y = 1),
 //! to see what plain Rust reaches against the same C.
+#![allow(clippy::needless_range_loop)]
 use ts_model::runtime::Injection;
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::adaptive_secs;

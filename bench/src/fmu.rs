@@ -172,6 +172,22 @@ impl ControllerFmu {
     }
 }
 
+impl ControllerFmu {
+    /// The replay without fmi2DoStep (fmi2SetReal(y_k), fmi2GetReal(u_k) only): subtracted
+    /// from [`ControllerFmu::replay`] it leaves the cost of fmi2DoStep alone. u is still
+    /// recomputed from the new y at every fmi2GetReal (x_hat stays at its start value).
+    pub fn replay_io(&mut self, fig: &Fig1) -> Result<f64> {
+        let mut u = vec![0.0; self.u.len()];
+        let mut acc = 0.0;
+        for k in 0..fig.steps() {
+            self.fmu.set_real(&self.y, fig.y(k))?;
+            self.fmu.get_real(&self.u, &mut u)?;
+            acc += u[0];
+        }
+        Ok(acc)
+    }
+}
+
 /// The plant FMU: input u, replayed with the recorded u_k.
 pub struct PlantFmu {
     pub fmu: Fmu,

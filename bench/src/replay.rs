@@ -27,6 +27,8 @@ pub struct Fig1 {
     /// (growth ~e^{6t}), so its replay must use the very same step sizes to stay on the run.
     pub ts: Vec<f64>,
     pub hs: Vec<f64>,
+    /// x(t_k) (n_x each), for timing plant steps with other settings from the recorded states.
+    pub xs: Vec<f64>,
     pub x0: Vec<f64>,
     pub x_hat0: Vec<f64>,
 }
@@ -50,6 +52,7 @@ impl Fig1 {
             us.extend_from_slice(tr.u_at(k));
         }
         let ts = tr.t[..steps].to_vec();
+        let xs = tr.x[..steps * model.nx()].to_vec();
         let hs = (0..steps).map(|k| tr.t[k + 1] - tr.t[k]).collect();
         Fig1 {
             x0: tr.x_at(0).to_vec(),
@@ -61,6 +64,7 @@ impl Fig1 {
             us,
             ts,
             hs,
+            xs,
         }
     }
 
@@ -143,4 +147,18 @@ pub fn plant(fig: &Fig1, p: &mut Plant) -> f64 {
         p.step(&mut x, fig.u(k), fig.hs[k]).expect("finite");
     }
     x.iter().sum()
+}
+
+/// Steps the plant from each recorded x_k with u_k (so another sub-step size cannot drift off
+/// the unstable open-loop trajectory); returns the sum of the end states.
+pub fn plant_from_recorded(fig: &Fig1, p: &mut Plant) -> f64 {
+    let nx = fig.model.nx();
+    let mut x = vec![0.0; nx];
+    let mut acc = 0.0;
+    for k in 0..fig.steps() {
+        x.copy_from_slice(&fig.xs[k * nx..(k + 1) * nx]);
+        p.step(&mut x, fig.u(k), fig.hs[k]).expect("finite");
+        acc += x[0];
+    }
+    acc
 }

@@ -1,5 +1,5 @@
-//! 1. Cost of one controller communication step at h = 1 ms (and of the plant step), every peer
-//! replaying the same Fig. 1 y sequence in the same round.
+//! Section 1 of BENCHMARKS.md: the cost of one controller communication step at h = 1 ms
+//! (and of the plant step), every peer replaying the same Fig. 1 y sequence in the same round.
 
 use crate::{py, ratio, Ctx, Section};
 use anyhow::{bail, Result};
@@ -79,8 +79,19 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
                 if let Some(e) = err {
                     return Err(e);
                 }
+                let mut err = None;
+                let io = ns(adaptive_secs(0.05, 0.3, || {
+                    f.start(inj.code(), DEFAULT_DT, DEFAULT_EPS)
+                        .and_then(|_| f.replay_io(&fig))
+                        .map_err(|e| err = Some(e))
+                }));
+                if let Some(e) = err {
+                    return Err(e);
+                }
                 s.push(format!("{name}/fmu"), t);
                 s.push(format!("{name}/fmu:c"), t / c);
+                s.push(format!("{name}/fmu-dostep"), t - io);
+                s.push(format!("{name}/fmu-dostep:c"), (t - io) / c);
             }
             if let Some(p) = &a.py_fmu {
                 let v = step_fmpy(ctx, p, &y_file, inj, 1)?;
@@ -187,8 +198,9 @@ fn report(s: &Samples, rounds: usize) -> Section {
         "Per communication step, averaged over the 10 000 steps of Fig. 1; median (min-max) over \
          {rounds} rounds; ratios are taken within each round.\n\n"
     );
-    md += "| injection | C -O2 [ns] | runtime [ns] | FMU via fmi crate [ns] | pythonfmu via fmpy [us] \
-           | runtime / C | FMU / C | Python / FMU |\n|---|---|---|---|---|---|---|---|\n";
+    md += "| injection | C -O2 [ns] | runtime [ns] | FMU doStep [ns] | FMU set+get+doStep [ns] \
+           | pythonfmu via fmpy [us] | runtime / C | doStep / C | FMU step / C | Python / FMU |\n\
+           |---|---|---|---|---|---|---|---|---|---|\n";
     let cell = |k: &str, scale: f64, d: usize| {
         s.get(k).map_or("-".to_string(), |v| {
             Summary {
@@ -208,12 +220,14 @@ fn report(s: &Samples, rounds: usize) -> Section {
     for inj in Injection::ALL {
         let n = inj.name();
         md += &format!(
-            "| {n} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {n} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             cell(&format!("{n}/c"), 1.0, 0),
             cell(&format!("{n}/runtime"), 1.0, 0),
+            cell(&format!("{n}/fmu-dostep"), 1.0, 0),
             cell(&format!("{n}/fmu"), 1.0, 0),
             cell(&format!("{n}/python"), 1e-3, 1),
             rcell(&format!("{n}/runtime:c")),
+            rcell(&format!("{n}/fmu-dostep:c")),
             rcell(&format!("{n}/fmu:c")),
             rcell(&format!("{n}/python:fmu")),
         );

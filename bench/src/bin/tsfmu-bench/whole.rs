@@ -1,9 +1,9 @@
-//! 2. The whole Fig. 1 run (10 s at h = 1 ms): the built-in Rust master (`tsfmu simulate`, and
-//! the same loop in-process here), fmpy as the master of the same two FMUs, and a plain numpy
-//! simulation; plus where the time goes (FMI calls vs model work).
+//! Section 2 of BENCHMARKS.md: the whole Fig. 1 run (10 s at h = 1 ms): the built-in Rust
+//! master (`tsfmu simulate`, and the same loop in-process here), fmpy as the master of the same
+//! two FMUs, and a plain numpy simulation; plus where the time goes (FMI calls vs model work).
 
 use crate::{py, ratio, Ctx, Section};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -71,14 +71,15 @@ fn fmu_master(ctrl: &mut Fmu, plant: &mut Fmu, steps: usize, h: f64) -> Result<V
     Ok(x)
 }
 
-/// `tsfmu simulate` as a process: (process wall, the loop time it reports).
-fn tsfmu_simulate(tsfmu: &Path, fmus: &Path) -> Result<(f64, f64)> {
+/// `tsfmu simulate` as a process (its own report has 10 ms resolution): process wall time.
+fn tsfmu_simulate(tsfmu: &Path, fmus: &Path, extra: &[&str]) -> Result<f64> {
     let t0 = Instant::now();
     let out = Command::new(tsfmu)
         .arg("simulate")
         .arg(fmus.join("controller.fmu"))
         .arg(fmus.join("plant.fmu"))
         .arg("--quiet")
+        .args(extra)
         .output()
         .with_context(|| format!("running {}", tsfmu.display()))?;
     let wall = t0.elapsed().as_secs_f64();
@@ -86,14 +87,10 @@ fn tsfmu_simulate(tsfmu: &Path, fmus: &Path) -> Result<(f64, f64)> {
     if !out.status.success() {
         bail!("tsfmu simulate failed ({}):\n{err}", out.status);
     }
-    // "<N> communication steps in <X> s; ..."
-    let inner = err
-        .split(" communication steps in ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse::<f64>().ok())
-        .ok_or_else(|| anyhow!("tsfmu simulate did not report its loop time:\n{err}"))?;
-    Ok((wall, inner))
+    if !err.contains("communication steps") {
+        bail!("tsfmu simulate did not report its run:\n{err}");
+    }
+    Ok(wall)
 }
 
 pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
@@ -123,13 +120,16 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         if let Some(e) = err {
             return Err(e);
         }
-        let (proc_wall, proc_loop) = (0..2)
-            .map(|_| tsfmu_simulate(&a.tsfmu, &a.fmus))
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .fold((f64::INFINITY, f64::INFINITY), |(w, l), (w2, l2)| {
-                (w.min(w2), l.min(l2))
-            });
+        let mut proc_wall = f64::INFINITY;
+        let mut proc_dt3 = f64::INFINITY;
+        for _ in 0..3 {
+            proc_wall = proc_wall.min(tsfmu_simulate(&a.tsfmu, &a.fmus, &[])?);
+            proc_dt3 = proc_dt3.min(tsfmu_simulate(
+                &a.tsfmu,
+                &a.fmus,
+                &["--set-plant", "dt=1e-3"],
+            )?);
+        }
         let fp = py::json(
             &ctx.python,
             "bench/python/fig1_fmpy.py",
@@ -160,12 +160,12 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
             ("plant_work_s", work_p),
             ("fmu_master_s", fm),
             ("tsfmu_process_s", proc_wall),
-            ("tsfmu_loop_s", proc_loop),
+            ("tsfmu_process_plant_dt3_s", proc_dt3),
             ("fmpy_s", fw),
             ("fmpy_in_calls_s", ff),
             ("numpy_s", nw),
-            ("fmpy:tsfmu_loop", fw / proc_loop),
-            ("numpy:tsfmu_loop", nw / proc_loop),
+            ("numpy:runtime", nw / rt),
+            ("numpy:fmu_master", nw / fm),
             ("numpy:tsfmu_process", nw / proc_wall),
             ("fmpy:fmu_master", fw / fm),
             ("fmu_master:runtime", fm / rt),
@@ -230,7 +230,16 @@ fn report(
             "tsfmu_loop_s",
             None,
         ),
-        ("`tsfmu simulate` whole process", "tsfmu_process_s", None),
+        (
+            "`tsfmu simulate` whole process (unpack, load, loop, exit)",
+            "tsfmu_process_s",
+            None,
+        ),
+        (
+            "  the same with the plant's RK4 dt = 1e-3 (`--set-plant dt=1e-3`)",
+            "tsfmu_process_plant_dt3_s",
+            None,
+        ),
         (
             "fmpy master over the same FMUs",
             "fmpy_s",
@@ -254,12 +263,15 @@ fn report(
         );
     }
     md += &format!(
-        "\nRatios: the FMU master over the runtime loop; fmpy and numpy over the `tsfmu simulate` \
-         loop. numpy over the whole `tsfmu simulate` process: {}.\n\
-         Same trajectory: max |x(10) FMU master - runtime| = {:.1e}, numpy - runtime = {:.1e}.\n",
+        "\nRatios: the FMU master loop over the runtime loop; the fmpy loop over the FMU master \
+         loop; numpy over the runtime loop (over the FMU master loop: {}; over the whole \
+         `tsfmu simulate` process: {}).\n\
+         Same loop: max |x(10) numpy - runtime| = {:.1e}; FMU master (Gauss-Seidel: the \
+         controller sees y(t_k+1)) - runtime (y(t_k)) = {:.1e}.\n",
+        r("numpy:fmu_master"),
         r("numpy:tsfmu_process"),
-        d(x_fmu, x_end),
         d(x_np, x_end),
+        d(x_fmu, x_end),
     );
     let json = json!(v
         .iter()

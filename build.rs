@@ -38,7 +38,11 @@ fn main() {
         if !so.is_file() {
             panic!("FMU binary {} was not built", so.display());
         }
-        println!("cargo:rustc-env={}_SO={}", name.to_uppercase(), so.display());
+        println!(
+            "cargo:rustc-env={}_SO={}",
+            name.to_uppercase(),
+            so.display()
+        );
     }
 }
 
@@ -47,7 +51,14 @@ fn build_fmus(root: &Path) -> PathBuf {
     let cargo = env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root)
-        .args(["build", "--release", "-p", "fmu-controller", "-p", "fmu-plant"])
+        .args([
+            "build",
+            "--release",
+            "-p",
+            "fmu-controller",
+            "-p",
+            "fmu-plant",
+        ])
         .arg("--target-dir")
         .arg(&target_dir)
         // The outer build's settings for this package must not leak into the FMU binaries.

@@ -13,7 +13,11 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -38,7 +42,10 @@ mod tests {
         let p = dir.join("a.txt");
         write(&p, b"hello").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"hello");
-        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -47,6 +54,9 @@ mod tests {
     fn unwritable_folder_is_an_error_naming_the_path() {
         let p = Path::new("/nonexistent-dir-tsfmu/x.fmu");
         let e = write(p, b"x").unwrap_err();
-        assert!(format!("{e:#}").contains("/nonexistent-dir-tsfmu/x.fmu"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("/nonexistent-dir-tsfmu/x.fmu"),
+            "{e:#}"
+        );
     }
 }

@@ -35,7 +35,9 @@ fn parse_objective(s: &str) -> Result<Objective, String> {
         "feasibility" => Ok(Objective::Feasibility),
         "min-gain" => Ok(Objective::MinGain),
         "max-margin" => Ok(Objective::MaxMargin),
-        _ => Err(format!("unknown objective {s:?} (feasibility, min-gain, max-margin)")),
+        _ => Err(format!(
+            "unknown objective {s:?} (feasibility, min-gain, max-margin)"
+        )),
     }
 }
 

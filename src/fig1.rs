@@ -3,9 +3,9 @@
 //!
 //! Fig. 1 uses the published gains (63)-(64); the designed gains run beside them with the same plant.
 
+use crate::atomic;
 use crate::export::{controller_fmu, plant_fmu};
 use crate::simulate::{self, plot, Source, Trajectory};
-use crate::atomic;
 use anyhow::{Context, Result};
 use controller_model::{design_json, published_design, ControllerData};
 use plant_model::PlantData;
@@ -39,7 +39,10 @@ pub fn run(args: &Fig1Args) -> Result<()> {
         .context("designing the controller for the paper example")?;
     let design_path = out("design.json");
     atomic::write(&design_path, &design_json(&design.file))?;
-    println!("design:      {} (designed gains, certified; report: `tsfmu design`)", design_path.display());
+    println!(
+        "design:      {} (designed gains, certified; report: `tsfmu design`)",
+        design_path.display()
+    );
 
     let published = published_design(&model).context("the paper example has published gains")?;
     let plant_path = out("plant.fmu");
@@ -48,7 +51,10 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     println!("plant:       {}", plant_path.display());
     let published_path = out("controller.fmu");
     write_controller(&model, &published, "the published gains", &published_path)?;
-    println!("controller:  {} (published gains (63)-(64))", published_path.display());
+    println!(
+        "controller:  {} (published gains (63)-(64))",
+        published_path.display()
+    );
     let designed_path = out("controller_designed.fmu");
     write_controller(&model, &design.file, "design.json", &designed_path)?;
     println!("controller:  {} (designed gains)", designed_path.display());
@@ -60,8 +66,18 @@ pub fn run(args: &Fig1Args) -> Result<()> {
         ..simulate::SimOptions::default()
     };
     let runs = [
-        ("published gains (63)-(64)", &published, &published_path, "fig1.csv"),
-        ("designed gains", &design.file, &designed_path, "fig1_designed.csv"),
+        (
+            "published gains (63)-(64)",
+            &published,
+            &published_path,
+            "fig1.csv",
+        ),
+        (
+            "designed gains",
+            &design.file,
+            &designed_path,
+            "fig1_designed.csv",
+        ),
     ];
     let mut trajs = Vec::new();
     for (label, file, fmu, csv) in runs {
@@ -76,8 +92,14 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     plot::write_comparison_png(
         &png,
         "Fig. 1: states of the controlled nonlinear system (59), x(0) = [1, 0.5], x_hat(0) = 0",
-        plot::Run { label: trajs[0].0, traj: &trajs[0].1 },
-        plot::Run { label: trajs[1].0, traj: &trajs[1].1 },
+        plot::Run {
+            label: trajs[0].0,
+            traj: &trajs[0].1,
+        },
+        plot::Run {
+            label: trajs[1].0,
+            traj: &trajs[1].1,
+        },
     )?;
     println!("figure:      {}", png.display());
     Ok(())
@@ -85,14 +107,22 @@ pub fn run(args: &Fig1Args) -> Result<()> {
 
 fn write_controller(model: &TsModel, file: &DesignFile, origin: &str, path: &Path) -> Result<()> {
     let data = ControllerData::from_bytes(&model.source, ORIGIN, &design_json(file), origin)?;
-    atomic::write(path, &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?)
+    atomic::write(
+        path,
+        &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?,
+    )
 }
 
 /// ||x(t)|| at every row, from the plant's outputs x[i].
 fn state_norms(traj: &Trajectory) -> Vec<f64> {
     let x = traj.family(Source::Plant, "x");
     (0..traj.len())
-        .map(|k| x.iter().map(|(_, s)| s.values[k].powi(2)).sum::<f64>().sqrt())
+        .map(|k| {
+            x.iter()
+                .map(|(_, s)| s.values[k].powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .collect()
 }
 
@@ -109,7 +139,11 @@ pub fn settling_time(t: &[f64], norms: &[f64]) -> f64 {
 fn summary(label: &str, file: &DesignFile, traj: &Trajectory) -> Result<()> {
     let norms = state_norms(traj);
     let g = &file.gains;
-    let k: Vec<String> = g.k.iter().enumerate().map(|(i, k)| format!("K{} = {:?}", i + 1, k)).collect();
+    let k: Vec<String> =
+        g.k.iter()
+            .enumerate()
+            .map(|(i, k)| format!("K{} = {:?}", i + 1, k))
+            .collect();
     println!(
         "  {label}: G1 = {:?}, {}, alpha = {}",
         g.g1,

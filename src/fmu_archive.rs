@@ -23,7 +23,8 @@ pub fn zip_bytes(mut entries: Vec<Entry>) -> Result<Vec<u8>> {
     }
     let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
     for e in &entries {
-        if e.name.contains('\\') || e.name.starts_with('/') || e.name.split('/').any(|p| p == "..") {
+        if e.name.contains('\\') || e.name.starts_with('/') || e.name.split('/').any(|p| p == "..")
+        {
             bail!("illegal archive entry name {:?}", e.name);
         }
         let options = SimpleFileOptions::default()
@@ -42,8 +43,16 @@ mod tests {
 
     fn sample() -> Vec<Entry> {
         vec![
-            Entry { name: "resources/model.toml".into(), bytes: b"x = 1".to_vec(), executable: false },
-            Entry { name: "modelDescription.xml".into(), bytes: b"<a/>".to_vec(), executable: false },
+            Entry {
+                name: "resources/model.toml".into(),
+                bytes: b"x = 1".to_vec(),
+                executable: false,
+            },
+            Entry {
+                name: "modelDescription.xml".into(),
+                bytes: b"<a/>".to_vec(),
+                executable: false,
+            },
         ]
     }
 
@@ -53,16 +62,26 @@ mod tests {
         let b = zip_bytes(sample().into_iter().rev().collect()).unwrap();
         assert_eq!(a, b);
         let mut z = zip::ZipArchive::new(Cursor::new(a)).unwrap();
-        let names: Vec<String> = (0..z.len()).map(|i| z.by_index(i).unwrap().name().unwrap().to_string()).collect();
+        let names: Vec<String> = (0..z.len())
+            .map(|i| z.by_index(i).unwrap().name().unwrap().to_string())
+            .collect();
         assert_eq!(names, ["modelDescription.xml", "resources/model.toml"]);
     }
 
     #[test]
     fn rejects_backslash_and_duplicates() {
-        let bad = vec![Entry { name: "binaries\\linux64\\a.so".into(), bytes: vec![], executable: true }];
+        let bad = vec![Entry {
+            name: "binaries\\linux64\\a.so".into(),
+            bytes: vec![],
+            executable: true,
+        }];
         assert!(zip_bytes(bad).is_err());
         let mut dup = sample();
-        dup.push(Entry { name: "modelDescription.xml".into(), bytes: vec![], executable: false });
+        dup.push(Entry {
+            name: "modelDescription.xml".into(),
+            bytes: vec![],
+            executable: false,
+        });
         assert!(zip_bytes(dup).is_err());
     }
 }

@@ -64,7 +64,10 @@ pub fn load_model(path: Option<&PathBuf>) -> Result<ts_model::TsModel> {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
-            Ok(ts_model::file::parse_model(&text, &p.display().to_string())?)
+            Ok(ts_model::file::parse_model(
+                &text,
+                &p.display().to_string(),
+            )?)
         }
     }
 }

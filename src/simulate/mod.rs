@@ -13,7 +13,7 @@ mod progress;
 pub mod trajectory;
 
 pub use cli::{run as run_cli, SimulateArgs};
-pub use master::{Slave, Variables};
+pub use master::Slave;
 pub use trajectory::{Signal, Source, Trajectory};
 
 use anyhow::Result;

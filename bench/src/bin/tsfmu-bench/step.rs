@@ -51,6 +51,9 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         Some(d) => Some(PlantFmu::open(&d.join("plant.fmu"), &fig)?),
         None => None,
     };
+    if let Some(f) = fmu.as_mut() {
+        same_as_runtime(&fig, f)?;
+    }
     let mut plant = Plant::new(&fig.model)?;
     let mut s = Samples::default();
     let ns = |secs: f64| secs / n * 1e9;
@@ -164,6 +167,37 @@ fn step_fmpy(
             reps.to_string(),
         ],
     )
+}
+
+/// The FMU replay must compute what the runtime does, step for step (it is the same code
+/// behind the FMI layer), or its timing would compare different work.
+fn same_as_runtime(fig: &Fig1, f: &mut ControllerFmu) -> Result<()> {
+    for inj in Injection::ALL {
+        let mut want = Vec::new();
+        let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);
+        replay::runtime(fig, &mut oc, |_, x, u| {
+            want.extend_from_slice(x);
+            want.extend_from_slice(u);
+        });
+        let mut got = Vec::new();
+        f.start(inj.code(), DEFAULT_DT, DEFAULT_EPS)?;
+        f.replay(fig, true, |_, x, u| {
+            got.extend_from_slice(x);
+            got.extend_from_slice(u);
+        })?;
+        let d = got
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if got.len() != want.len() || d > 1e-12 {
+            bail!(
+                "{}: the FMU replay differs from the runtime by {d:e}",
+                inj.name()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The Python-side replay must end where the runtime's does (same work, same result).

@@ -226,11 +226,6 @@ fn report(
             Some("fmu_master:runtime"),
         ),
         (
-            "`tsfmu simulate` loop (as it reports)",
-            "tsfmu_loop_s",
-            None,
-        ),
-        (
             "`tsfmu simulate` whole process (unpack, load, loop, exit)",
             "tsfmu_process_s",
             None,
@@ -241,9 +236,9 @@ fn report(
             None,
         ),
         (
-            "fmpy master over the same FMUs",
+            "fmpy master loop over the same FMUs",
             "fmpy_s",
-            Some("fmpy:tsfmu_loop"),
+            Some("fmpy:fmu_master"),
         ),
         (
             "  of which: inside fmpy's FMI calls",
@@ -253,7 +248,7 @@ fn report(
         (
             "numpy loop (same discretisation)",
             "numpy_s",
-            Some("numpy:tsfmu_loop"),
+            Some("numpy:runtime"),
         ),
     ] {
         md += &format!(

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # All the tests: installs what is missing, then runs the Rust tests (release: the FMUs are release
-# binaries and the closed-loop tests are faster) and the fmpy tests (pytest) against the built CLI.
+# binaries and the closed-loop tests are faster), the reliability runs (valgrind memcheck of both
+# packaged FMUs, a short run of every fuzz target) and the fmpy tests (pytest) against the built CLI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 export TSFMU_PYTHON="$PWD/.venv/bin/python"
 cargo build --release -p tsfmu
 cargo test --release --workspace
+scripts/reliability.sh
 .venv/bin/python -m pytest -q tests

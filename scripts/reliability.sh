@@ -72,6 +72,7 @@ done
 
 # Fuzzing: each target from its committed seeds plus what earlier runs found (fuzz/corpus).
 export RUSTC_BOOTSTRAP=1 # cargo-fuzz needs -Z flags; the stable toolchain accepts them so
+(cd fuzz && cargo fuzz build -O 2>&1 | tail -1) # all targets in one build: more parallel
 for t in fmi_calls state_bytes model_file expr; do
   corpus=fuzz/corpus/$t
   mkdir -p "$corpus"
@@ -79,7 +80,6 @@ for t in fmi_calls state_bytes model_file expr; do
   [ -d "fuzz/seeds/$t" ] && seeds=("fuzz/seeds/$t")
   dict=()
   [ -f "fuzz/dict/$t.dict" ] && dict=("-dict=fuzz/dict/$t.dict")
-  (cd fuzz && cargo fuzz build -O "$t" 2>&1 | tail -1)
   log=$out/fuzz-$t.log
   if ! (cd fuzz && cargo fuzz run -O "$t" "${corpus#fuzz/}" "${seeds[@]/#fuzz\//}" -- \
         -max_total_time="$fuzz_seconds" -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1 \

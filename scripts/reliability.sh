@@ -49,7 +49,7 @@ vg=(valgrind -q --error-exitcode=99 --leak-check=full --show-leak-kinds=definite
 for fmu in controller plant; do
   dir=$out/unpacked/$fmu
   mkdir -p "$dir"
-  (cd "$dir" && unzip -q "../../fmus/$fmu.fmu")
+  python3 -m zipfile -e "$out/fmus/$fmu.fmu" "$dir" # unzip may not be installed
   guid=$(sed -n 's/.* guid="\([^"]*\)".*/\1/p' "$dir/modelDescription.xml" | head -1)
   so=$(ls "$dir"/binaries/linux64/*.so)
   # The first Real input's value reference.

@@ -20,6 +20,7 @@ pub enum GainSource {
 
 /// Everything the observer (31) + controller (34) needs at run time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ControllerGains {
     pub source: GainSource,
     /// G1 (n_x x n_y), G2 (n_x x n_y) of (32).
@@ -34,7 +35,9 @@ pub struct ControllerGains {
 }
 
 /// The design file.
+/// A misspelt field is an error, not silently ignored.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DesignFile {
     /// Must equal [`FORMAT`].
     pub format: u32,
@@ -60,4 +63,36 @@ pub fn digest(bytes: &[u8]) -> String {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     format!("{h:016x}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_field_in_design_file_is_an_error_naming_it() {
+        let gains = ControllerGains {
+            source: GainSource::Published,
+            g1: vec![vec![1.0]],
+            g2: vec![vec![1.0]],
+            k: vec![vec![vec![1.0]]],
+            alpha: 1.0,
+            p21: vec![vec![1.0]],
+        };
+        let file = DesignFile {
+            format: FORMAT,
+            model: "m".into(),
+            model_digest: digest(b"m"),
+            gains,
+            alternatives: vec![],
+            report: serde_json::Value::Null,
+        };
+        let mut v = serde_json::to_value(&file).unwrap();
+        assert!(serde_json::from_value::<DesignFile>(v.clone()).is_ok());
+        v["gians"] = serde_json::json!(1);
+        let e = serde_json::from_value::<DesignFile>(v)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gians"), "{e}");
+    }
 }

@@ -245,6 +245,16 @@ fn the_simulate_command_writes_csv_and_png() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("NAME=VALUE"), "{e}");
+    // The FMUs may also be named with --controller/--plant (the form), not both ways.
+    let flags =
+        Cli::try_parse_from(["simulate", "--controller", "a.fmu", "--plant", "b.fmu"]).unwrap();
+    assert_eq!(
+        flags.args.controller_flag.as_deref(),
+        Some(Path::new("a.fmu"))
+    );
+    assert_eq!(flags.args.plant_flag.as_deref(), Some(Path::new("b.fmu")));
+    assert!(Cli::try_parse_from(["simulate", "a.fmu", "--controller", "c.fmu", "b.fmu"]).is_err());
+    assert!(Cli::try_parse_from(["simulate", "--plant", "b.fmu"]).is_err());
 }
 
 #[test]

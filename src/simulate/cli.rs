@@ -7,10 +7,21 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
-    /// The controller FMU (inputs y[j]; outputs u[k], x_hat[i], e_y[j]).
-    pub controller: PathBuf,
-    /// The plant FMU (inputs u[k]; outputs y[j], x[i]).
-    pub plant: PathBuf,
+    /// The controller FMU (inputs y[j]; outputs u[k], x_hat[i], e_y[j]); or --controller.
+    #[arg(
+        required_unless_present = "controller_flag",
+        conflicts_with = "controller_flag"
+    )]
+    pub controller: Option<PathBuf>,
+    /// The plant FMU (inputs u[k]; outputs y[j], x[i]); or --plant.
+    #[arg(required_unless_present = "plant_flag", conflicts_with = "plant_flag")]
+    pub plant: Option<PathBuf>,
+    /// The controller FMU, as a flag.
+    #[arg(long = "controller", id = "controller_flag", value_name = "CONTROLLER")]
+    pub controller_flag: Option<PathBuf>,
+    /// The plant FMU, as a flag.
+    #[arg(long = "plant", id = "plant_flag", value_name = "PLANT")]
+    pub plant_flag: Option<PathBuf>,
     /// Communication step h [s].
     #[arg(long, default_value_t = 1e-3)]
     pub step: f64,
@@ -53,7 +64,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         progress: !args.quiet,
     };
     let started = Instant::now();
-    let traj = simulate(&args.controller, &args.plant, &opts)?;
+    // clap guarantees one of each pair.
+    let controller = args.controller.as_ref().or(args.controller_flag.as_ref());
+    let plant = args.plant.as_ref().or(args.plant_flag.as_ref());
+    let (Some(controller), Some(plant)) = (controller, plant) else {
+        anyhow::bail!("simulate needs a controller FMU and a plant FMU");
+    };
+    let traj = simulate(controller, plant, &opts)?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(p) = &args.csv {
         csv::write_csv(p, &traj)?;

@@ -377,3 +377,32 @@ def all_bounds(model, T, used):
     out.append(check_psi_bound("k7", used["k7"], psi, T, list(range(n1, model.nx))))
     out.append(check_k8(used["k8"], model, psi))
     return out, psi
+
+
+def own_values(model, T):
+    """The checker's own rigorous values of every bound (for certify_gains): exact where known,
+    otherwise the smallest of (1.02, 1.1, 1.5) x the sampled maximum that the intervals prove."""
+    vc = vertex_constants(model, T)
+    vals = dict(vc)
+    vals["y_max"] = y_max(model)
+    vals["CR_norm"] = float(np.linalg.norm(model.C @ model.R, 2)) if model.R.size else 0.0
+    psi = Psi(model)
+    n1 = model.nx - model.ny
+
+    def settle(fn, probe):
+        b = fn(probe)
+        if b.value is None or not math.isfinite(b.value):
+            return INF
+        if any(w in b.method for w in ("exact", "symbolic", "no xi", "empty")):
+            return b.value
+        base = max(b.value, 1e-12)
+        for f in (1.02, 1.1, 1.5):
+            if fn(base * f).ok:
+                return base * f
+        return INF
+
+    vals["k1"] = settle(lambda v: check_k1(v, model), 0.0)
+    vals["k6"] = settle(lambda v: check_psi_bound("k6", v, psi, T, list(range(n1))), 0.0)
+    vals["k7"] = settle(lambda v: check_psi_bound("k7", v, psi, T, list(range(n1, model.nx))), 0.0)
+    vals["k8"] = settle(lambda v: check_k8(v, model, psi), 0.0)
+    return vals

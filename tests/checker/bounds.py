@@ -229,7 +229,8 @@ class BoundCheck:
     """One bound: the value the certificate used, the checker's value and method, and the verdict."""
 
     def __init__(self, name, used, value, method, ok, detail=""):
-        self.name, self.used, self.value, self.method, self.ok, self.detail = name, used, value, method, ok, detail
+        value = None if value is None else float(value)
+        self.name, self.used, self.value, self.method, self.ok, self.detail = name, used, value, method, bool(ok), detail
 
     def __repr__(self):
         return (f"{self.name}: used {self.used!r}, checker {self.value!r} ({self.method}) "

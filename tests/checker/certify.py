@@ -26,7 +26,7 @@ def _solve(prob):
     return False
 
 
-def observer_sdp(model, st, vals, alpha, lam, E11, E21):
+def observer_sdp(model, st, vals, alpha, lam, E11, E21, p21=None):
     """Maximises the margin t of (20), (25), P11 <= p11 I, (46) (sound), with the alpha condition
     made linear by P21 >= q I (||P21|| >= q) and the k6 ball. None if infeasible."""
     n1, ny = st["n1"], model.ny
@@ -37,7 +37,11 @@ def observer_sdp(model, st, vals, alpha, lam, E11, E21):
     k3e = vals["k3"] + cond.nrm(st["D12"])
     t = cp.Variable()
     q = cp.Variable()
-    P21 = cp.Variable((ny, ny), symmetric=True)
+    if p21 is None:
+        P21 = cp.Variable((ny, ny), symmetric=True)
+    else:  # the exported injection fixes P21 up to a positive factor
+        c21 = cp.Variable()
+        P21 = c21 * cp.Constant(cond.sym(np.asarray(p21, dtype=float).reshape(ny, ny)))
     Q21 = cp.Variable((ny, ny), symmetric=True)
     Iy = np.eye(ny)
     cons = [t <= 1, _psd(As.T @ P21 + P21 @ As + Q21) << -t * Iy, P21 >> t * Iy, Q21 >> t * Iy,
@@ -59,7 +63,7 @@ def observer_sdp(model, st, vals, alpha, lam, E11, E21):
     prob = cp.Problem(cp.Maximize(t), cons)
     if not _solve(prob) or t.value is None or t.value <= 0:
         return None, f"observer SDP: no certificate with a positive margin (status {prob.status}, t = {t.value})"
-    obs = dict(P21=P21.value, Q21=Q21.value,
+    obs = dict(P21=cond.sym(P21.value), Q21=Q21.value,
                P11=P11.value if n1 else np.zeros((0, 0)), Q_tilde=Qt.value if n1 else np.zeros((0, 0)),
                p11=float(p11.value) if n1 else 0.0)
     if n1:  # tighten p11 to ||P11|| (the solver's p11 may sit above)
@@ -93,9 +97,11 @@ def controller_sdp(model, W, K, lam, k8):
     return (dict(H=H.value, mu=float(mu.value)), float(t.value)), None
 
 
-def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, T=None, E11=None, E21=None):
+def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, p21=None, T=None, E11=None, E21=None):
     """Searches a certificate of the gains (G1 = g1, G2 = g2, K_l = k_list[l], alpha) on the model
-    at lambda = lam, with the checker's own T (unless given) and its own bounds, then checks it."""
+    at lambda = lam, with the checker's own T (unless given) and its own bounds, then checks it.
+    p21: the exported P21 of the injection (19), if given the certificate's P21 is a positive
+    multiple of it (for n_y = 1 it is irrelevant)."""
     model = load(model_toml_path)
     T = make_T(model.C, model.R) if T is None else np.asarray(T, dtype=float)
     res = Result(passed=True)
@@ -121,7 +127,7 @@ def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, T=None, E11=None,
         res.failures.append("bounds: " + ", ".join(k for k, v in vals.items() if not np.isfinite(v)) + " not provable")
         res.passed = False
         return res
-    o, err = observer_sdp(model, st, vals, float(alpha), float(lam), E11, E21)
+    o, err = observer_sdp(model, st, vals, float(alpha), float(lam), E11, E21, p21)
     if err:
         res.failures.append(err)
     W = cond.W_of(T)
@@ -134,7 +140,7 @@ def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, T=None, E11=None,
     (obs, t_o), (ctrl, t_c) = o, c
     delta = 0.99 * min(t_o, t_c)
     out = verify(model, T, G1, G2, K, float(alpha), float(lam), E11, E21, delta, vals, obs, ctrl,
-                 check_bounds=False, result=res)
+                 p21=p21, check_bounds=False, result=res)
     res = out if isinstance(out, Result) else out[0]
     res.certificate = dict(T=T, delta=delta, bounds=vals, observer=obs, controller=ctrl)
     return res

@@ -58,6 +58,7 @@ def prove_sup_le(upper, point, box, target, budget=6000, seconds=8.0):
     """Proves sup_box g <= target. upper(box) -> float (an upper bound of g on the box),
     point(pt) -> float (g at a point, for refutation). Returns (status, lower, upper) with status
     'proved' | 'refuted' | 'unknown'; lower is the best value g attains at a point found."""
+    target = target * (1 + REL_TOL) + 1e-300   # the same tolerance as the exact comparisons
     widths = [max(b.width(), 1e-300) for b in box]
     stack = [box]
     best_lo = -INF
@@ -392,6 +393,8 @@ def own_values(model, T):
 
     def settle(fn, probe):
         b = fn(probe)
+        if b.ok and not any(w in b.method for w in ("exact", "symbolic", "no xi", "empty")):
+            return probe
         if b.value is None or not math.isfinite(b.value):
             return INF
         if any(w in b.method for w in ("exact", "symbolic", "no xi", "empty")):

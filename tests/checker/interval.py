@@ -391,6 +391,8 @@ def _const(c):
 
 def norm_upper(vec):
     """Upper bound of the Euclidean norm of any vector in the interval vector `vec`."""
+    if len(vec) == 1:
+        return iabs(vec[0]).hi
     s = I(0.0)
     for v in vec:
         s = s + iabs(v).sqr()

@@ -324,6 +324,33 @@ def check_k1(used, model):
                       f"interval mean-value form in y ({st})", st == "proved")
 
 
+def check_xi21(used, model):
+    """sup ||C R xi|| <= used on region x region.u (exact at the box vertices for linear xi)."""
+    if not model.xi:
+        return BoundCheck("xi21", used, 0.0, "no xi", used >= 0)
+    CR = sp.Matrix(model.ny, model.R.shape[1], lambda i, j: exact((model.C @ model.R)[i, j]))
+    v = list(CR * sp.Matrix(model.xi))
+    syms = model.x + model.u
+    box = list(model.region_x) + list(model.region_u)
+    M = _linear(v, syms)
+    if M is not None:
+        Mf = np.array(M, dtype=float)
+        val = max(np.linalg.norm(Mf @ np.array(p)) for p in itertools.product(*box))
+        return BoundCheck("xi21", used, val, "linear xi: box vertices (exact)", _ok_ge(used, val))
+    fs = [compile_interval(e) for e in v]
+    fp = sp.lambdify(syms, v, "math")
+
+    def upper(b):
+        env = dict(zip(syms, b))
+        return norm_upper([f(env) for f in fs])
+
+    def point(pt):
+        return float(np.linalg.norm(np.array(fp(*pt), dtype=float)))
+    st, lo, up = prove_sup_le(upper, point, [I(a, b) for a, b in box], used)
+    return BoundCheck("xi21", used, up if st == "proved" else lo, f"interval branch and bound ({st})",
+                      st == "proved")
+
+
 def check_k8(used, model, psi):
     if model.f is None:
         return BoundCheck("k8", used, None, "none", False, "no [plant]")
@@ -371,7 +398,10 @@ def all_bounds(model, T, used):
     ym = y_max(model)
     out.append(BoundCheck("y_max", used["y_max"], ym, "box vertices (exact)", _ok_ge(used["y_max"], ym)))
     cr = float(np.linalg.norm(model.C @ model.R, 2)) if model.R.size else 0.0
-    out.append(BoundCheck("CR_norm", used["CR_norm"], cr, "exact", _ok_ge(used["CR_norm"], cr)))
+    if "CR_norm" in used:
+        out.append(BoundCheck("CR_norm", used["CR_norm"], cr, "exact", _ok_ge(used["CR_norm"], cr)))
+    if "xi21" in used:
+        out.append(check_xi21(used["xi21"], model))
     psi = Psi(model)
     n1 = model.nx - model.ny
     out.append(check_k1(used["k1"], model))

@@ -116,11 +116,11 @@ def observer(model, st, used, obs, lam, alpha, E11, E21, delta):
     p21n = nrm(P21)
     r = pn / p21n
     k3e = used["k3"] + nrm(st["D12"])
-    need = (k3e * E11 * r + used["k4"] * E11 + used["k5"] * E21 + used["k7"]
-            + used["CR_norm"] * used["k1"] * used["y_max"])
+    xi21 = used["xi21"] if "xi21" in used else used["CR_norm"] * used["k1"] * used["y_max"]
+    need = k3e * E11 * r + used["k4"] * E11 + used["k5"] * E21 + used["k7"] + xi21
     items.append(Item("alpha (47)", alpha - need, "> 0", alpha - need > 0,
                       f"alpha = {alpha:.6g} must exceed k3e E11 r + k4 E11 + k5 E21 + k7 + ||CR|| k1 y_max "
-                      f"= {need:.6g} (r = {r:.6g}, k3e = {k3e:.6g})"))
+                      f"= {need:.6g} (r = {r:.6g}, k3e = {k3e:.6g}, xi21 = {xi21:.6g})"))
     # (O5) k6 ball
     k6 = used["k6"]
     rho = 2 * k6 * pe / lam if k6 > 0 else 0.0

@@ -111,7 +111,16 @@ def check(model_toml_path, design_json_path, check_bounds=True):
     bnd = cert["bounds"]
     used = {k: float(bnd[k]["value"]) for k in BOUND_NAMES}
     used["y_max"] = float(bnd["y_max"])
-    used["CR_norm"] = float(bnd["CR_norm"])
+    # docs/certificate.md: ||C R|| k1 y_max bounds ||xi^21||; the Rust writes CR_norm and/or xi21
+    # (a bound of sup ||C R xi|| on the region, which the checker then proves itself)
+    if "CR_norm" in bnd:
+        used["CR_norm"] = float(bnd["CR_norm"])
+    if "xi21" in bnd:
+        used["xi21"] = float(bnd["xi21"])
+    if "CR_norm" not in bnd and "xi21" not in bnd:
+        res.failures.append("bounds: neither CR_norm nor xi21 in the certificate")
+        res.passed = False
+        return res
     obs, ctrl = cert.get("observer"), cert.get("controller")
     if cert.get("reading", "sound") != "sound":
         res.notes.append(f"certificate reading is {cert.get('reading')!r}: the checker checks the sound conditions")
@@ -138,6 +147,8 @@ def _consistency(res, model, cert, g, st, W, alpha, E11, E21, used):
         res.notes.append("certificate W differs from sqrtm(T'T)")
     if "A_s" in cert and not _close(_m(cert["A_s"]).reshape(st["As"].shape), st["As"], 1e-7):
         res.notes.append(f"certificate A_s {cert['A_s']} differs from A_j^22 - g_2 = {st['As'].tolist()}")
+    if "D12_norm" in cert and abs(float(cert["D12_norm"]) - cond.nrm(st["D12"])) > 1e-7 * max(1, cond.nrm(st["D12"])):
+        res.notes.append(f"certificate D12_norm {cert['D12_norm']} differs from ||A_j^12 - g_1|| = {cond.nrm(st['D12'])}")
     if "D12" in cert and n1 and not _close(np.asarray(cert["D12"], dtype=float).reshape(st["D12"].shape), st["D12"], 1e-7):
         res.notes.append(f"certificate D12 {cert['D12']} differs from A_j^12 - g_1 = {st['D12'].tolist()}")
     if "n1" in cert and int(cert["n1"]) != n1:

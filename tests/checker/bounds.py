@@ -117,7 +117,9 @@ class Psi:
         if model.f is None:
             return
         if self.noop:
-            msum = sp.simplify(sum(model.m_of_x))
+            msum = sp.expand(sum(model.m_of_x))
+            if msum != 1:
+                msum = sp.simplify(msum)
             h = [mi if msum == 1 else mi / msum for mi in model.m_of_x]
             x, u = sp.Matrix(model.x), sp.Matrix(model.u)
             rhs = sp.zeros(model.nx, 1)

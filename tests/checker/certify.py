@@ -71,30 +71,74 @@ def observer_sdp(model, st, vals, alpha, lam, E11, E21, p21=None):
     return (obs, float(t.value)), None
 
 
+def sym_basis(n):
+    out = []
+    for i in range(n):
+        for j in range(i, n):
+            E = np.zeros((n, n))
+            E[i, j] = E[j, i] = 1.0
+            out.append(E)
+    return out
+
+
+def affine_lmi(fn, x, nvars):
+    """fn(v) -> symmetric matrix, affine in the numeric vector v: as a cvxpy expression of the
+    variable vector x (one matrix-vector product: fast to canonicalise)."""
+    z = np.zeros(nvars)
+    G0 = fn(z)
+    cols = []
+    for k in range(nvars):
+        e = z.copy()
+        e[k] = 1.0
+        cols.append((fn(e) - G0).ravel(order="F"))
+    n = G0.shape[0]
+    X = cp.reshape(np.array(cols).T @ x + G0.ravel(order="F"), (n, n), order="F")
+    return 0.5 * (X + X.T)
+
+
+def f_il(model, H, S, mu, lam, k8, W, i, l):
+    nx = model.nx
+    I, Z = np.eye(nx), np.zeros((nx, nx))
+    BS = model.B[i] @ S
+    g = model.A[i] @ H - BS
+    return np.block([[g + g.T + mu * I, BS, k8 * H],
+                     [BS.T, -lam * (H @ W + W @ H) + lam * I, Z],
+                     [k8 * H, Z, -mu * I]])
+
+
 def controller_sdp(model, W, K, lam, k8):
     nx, s = model.nx, model.s
-    t = cp.Variable()
-    mu = cp.Variable()
-    H = cp.Variable((nx, nx), symmetric=True)
-    I = np.eye(nx)
-    Z = np.zeros((nx, nx))
-    F = {}
+    basis = sym_basis(nx)
+    nh = len(basis)
+    nv = nh + 2                       # H coordinates, mu, t
+    x = cp.Variable(nv)
+
+    def unpack(v):
+        H = sum(c * E for c, E in zip(v[:nh], basis))
+        return H, v[nh], v[nh + 1]
+
+    cons = [x[nh + 1] <= 1, x[nh] >= x[nh + 1], x[nh] <= 1e3 * BIG]
+    cons.append(affine_lmi(lambda v: unpack(v)[0] - unpack(v)[2] * np.eye(nx), x, nv) >> 0)
+    cons.append(affine_lmi(lambda v: BIG * np.eye(nx) - unpack(v)[0], x, nv) >> 0)
+
+    def G(v, i, l):
+        H, mu, t = unpack(v)
+        F = lambda a, b: f_il(model, H, np.asarray(K[b]) @ H, mu, lam, k8, W, a, b)  # noqa: E731
+        M = F(0, 0) if s == 1 else 2 / (s - 1) * F(i, i) + F(i, l) + F(l, i)
+        return -M - t * np.eye(3 * nx)
     for i in range(s):
         for l in range(s):
-            BS = model.B[i] @ np.asarray(K[l]) @ H
-            g = model.A[i] @ H - BS
-            F[i, l] = cp.bmat([[g + g.T + mu * I, BS, k8 * H],
-                               [BS.T, -lam * (H @ W + W @ H) + lam * I, Z],
-                               [k8 * H, Z, -mu * I]])
-    cons = [t <= 1, H >> t * I, mu >= t, H << BIG * I, mu <= 1e3 * BIG]
-    for i in range(s):
-        for l in range(s):
-            G = F[0, 0] if s == 1 else 2 / (s - 1) * F[i, i] + F[i, l] + F[l, i]
-            cons.append(_psd(G) << -t * np.eye(3 * nx))
-    prob = cp.Problem(cp.Maximize(t), cons)
-    if not _solve(prob) or t.value is None or t.value <= 0:
-        return None, f"(55): no H, mu with a positive margin (status {prob.status}, t = {t.value})"
-    return (dict(H=H.value, mu=float(mu.value)), float(t.value)), None
+            cons.append(affine_lmi(lambda v, i=i, l=l: G(v, i, l), x, nv) >> 0)
+            if s == 1:
+                break
+        if s == 1:
+            break
+    prob = cp.Problem(cp.Maximize(x[nh + 1]), cons)
+    if not _solve(prob) or x.value is None or x.value[nh + 1] <= 0:
+        tv = None if x.value is None else x.value[nh + 1]
+        return None, f"(55): no H, mu with a positive margin (status {prob.status}, t = {tv})"
+    H, mu, t = unpack(x.value)
+    return (dict(H=H, mu=float(mu)), float(t)), None
 
 
 def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, p21=None, T=None, E11=None, E21=None):

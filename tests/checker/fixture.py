@@ -8,34 +8,40 @@ import numpy as np
 
 from . import conditions as cond
 from .bounds import own_values
-from .certify import BIG, _psd, _solve, observer_sdp
+from .certify import BIG, _solve, affine_lmi, f_il, observer_sdp, sym_basis
 from .model import load, make_T
 
 
 def controller_design(model, W, lam, k8):
+    """(55) solved for H, S_l, mu with the largest margin t <= 1 (affine LMIs, fast to build)."""
     nx, nu, s = model.nx, model.nu, model.s
-    t, mu = cp.Variable(), cp.Variable()
-    H = cp.Variable((nx, nx), symmetric=True)
-    S = [cp.Variable((nu, nx)) for _ in range(s)]
-    I, Z = np.eye(nx), np.zeros((nx, nx))
-    F = {}
+    basis = sym_basis(nx)
+    nh, ns = len(basis), nu * nx
+    nv = nh + s * ns + 2
+    x = cp.Variable(nv)
+
+    def unpack(v):
+        H = sum(c * E for c, E in zip(v[:nh], basis))
+        S = [v[nh + l * ns: nh + (l + 1) * ns].reshape(nu, nx) for l in range(s)]
+        return H, S, v[-2], v[-1]
+
+    cons = [x[-1] <= 1, x[-2] >= x[-1], x[-2] <= 1e3 * BIG,
+            affine_lmi(lambda v: unpack(v)[0] - unpack(v)[3] * np.eye(nx), x, nv) >> 0,
+            affine_lmi(lambda v: BIG * np.eye(nx) - unpack(v)[0], x, nv) >> 0]
+
+    def G(v, i, l):
+        H, S, mu, t = unpack(v)
+        F = lambda a, b: f_il(model, H, S[b], mu, lam, k8, W, a, b)  # noqa: E731
+        M = F(0, 0) if s == 1 else 2 / (s - 1) * F(i, i) + F(i, l) + F(l, i)
+        return -M - t * np.eye(3 * nx)
     for i in range(s):
         for l in range(s):
-            BS = model.B[i] @ S[l]
-            g = model.A[i] @ H - BS
-            F[i, l] = cp.bmat([[g + g.T + mu * I, BS, k8 * H],
-                               [BS.T, -lam * (H @ W + W @ H) + lam * I, Z],
-                               [k8 * H, Z, -mu * I]])
-    cons = [t <= 1, H >> t * I, mu >= t, H << BIG * I, mu <= 1e3 * BIG]
-    for i in range(s):
-        for l in range(s):
-            G = F[0, 0] if s == 1 else 2 / (s - 1) * F[i, i] + F[i, l] + F[l, i]
-            cons.append(_psd(G) << -t * np.eye(3 * nx))
-    prob = cp.Problem(cp.Maximize(t), cons)
-    if not _solve(prob) or t.value is None or t.value <= 0:
+            cons.append(affine_lmi(lambda v, i=i, l=l: G(v, i, l), x, nv) >> 0)
+    prob = cp.Problem(cp.Maximize(x[-1]), cons)
+    if not _solve(prob) or x.value is None or x.value[-1] <= 0:
         return None
-    Hv = H.value
-    return dict(H=Hv, mu=float(mu.value), K=[Sl.value @ np.linalg.inv(Hv) for Sl in S]), float(t.value)
+    H, S, mu, t = unpack(x.value)
+    return dict(H=H, mu=float(mu), K=[Sl @ np.linalg.inv(H) for Sl in S]), float(t)
 
 
 def _rows(a):

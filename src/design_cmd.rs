@@ -3,7 +3,7 @@
 use crate::{atomic, load_model};
 use anyhow::{bail, Result};
 use std::path::PathBuf;
-use ts_design::{BoundsChoice, DesignOptions};
+use ts_design::{Block22, BoundsChoice, DesignOptions, Reading};
 use ts_model::model::Objective;
 
 #[derive(clap::Args)]
@@ -28,6 +28,18 @@ pub struct DesignArgs {
     /// Bounds of the Theorem: stated (the file's) or computed (a posteriori over the region).
     #[arg(long, value_parser = parse_bounds)]
     pub bounds: Option<BoundsChoice>,
+    /// Conditions checked: sound (docs/certificate.md, the default) or paper (the printed
+    /// (46)-(47) and the paper's (2,2) block: not a proof, kept for comparison).
+    #[arg(long, value_parser = parse_reading, default_value = "sound")]
+    pub reading: Reading,
+}
+
+fn parse_reading(s: &str) -> Result<Reading, String> {
+    match s {
+        "sound" => Ok(Reading::Sound),
+        "paper" => Ok(Reading::Paper),
+        _ => Err(format!("unknown reading {s:?} (sound, paper)")),
+    }
 }
 
 fn parse_objective(s: &str) -> Result<Objective, String> {
@@ -57,6 +69,11 @@ impl DesignArgs {
             bounds: self.bounds,
             use_published_gains: self.use_published_gains,
             verify_gains: self.verify_gains,
+            reading: self.reading,
+            block22: match self.reading {
+                Reading::Sound => Block22::Sound,
+                Reading::Paper => Block22::Corrected,
+            },
             ..DesignOptions::default()
         }
     }

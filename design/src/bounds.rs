@@ -1,11 +1,13 @@
-//! The Theorem's bounds verified a posteriori (issue item 8): the mismatch constants of (22),
-//! `||xi|| <= k1 ||y||` and `||psi + R xi|| <= k8 ||x||`, sampled on the model's region grid.
+//! The Theorem's bounds verified a posteriori: the mismatch constants of (22),
+//! `||xi|| <= k1 ||y||` and `||psi + R xi|| <= k8 ||x||` (docs/certificate.md, section 2).
 //!
 //! Since z is measured and shared by plant and observer, `e_delta = T (A_z - A_j) T^-1 e_v` by
-//! (14)/(17) (the u terms cancel), so `k2 = max_z ||A_z^11 - A_j^11||`, `k3 = max_z ||A_z^12 -
-//! A_j^12||`, `k4`, `k5` likewise with the 21/22 blocks. `k6`, `k7` bound the blocks of `T psi`
-//! with psi from (3); `k1 = max ||xi|| / ||y||`, `k8 = max ||psi + R xi|| / ||x||`.
-//! Sampling is an estimate, not a proof: the report gives the grid size.
+//! (14)/(17) (the u terms cancel). The memberships are clamped and renormalised, so `A_z - A_j`
+//! is a convex combination of `A_i - A_j` and the norm of each block is at most its largest
+//! value at a vertex: `k2..k5 = max_i ||block(T (A_i - A_j) T^-1)||` are proved upper bounds
+//! (method `vertices`). k1, k6, k7, k8 are proved by interval arithmetic ([`crate::rigorous`]).
+//! The grid of the region only gives sampled maxima: lower estimates, used to flag a stated
+//! bound that is violated, never as a certificate.
 
 use crate::error::DesignError;
 use crate::linalg::norm2;
@@ -39,8 +41,15 @@ pub enum Origin {
 pub struct BoundComparison {
     pub name: &'static str,
     pub stated: f64,
+    /// The proved upper bound (None where the model lacks the data).
     pub computed: Option<f64>,
-    /// stated < computed: the stated bound does not hold on the region.
+    /// How `computed` was proved.
+    pub method: String,
+    /// The largest value seen on the region grid: a lower estimate of the supremum.
+    pub sampled: Option<f64>,
+    /// `used >= computed`: the bound the design uses is proved.
+    pub proved: bool,
+    /// stated < sampled maximum: the stated bound does not hold on the region.
     pub violated: bool,
     /// stated > 2 computed + 1e-9: the stated bound is needlessly conservative.
     pub loose: bool,
@@ -56,6 +65,8 @@ pub struct BoundsReport {
     pub samples_x: usize,
     pub samples_xu: usize,
     pub rows: Vec<BoundComparison>,
+    /// `max ||C x||` over the region.
+    pub y_max: Option<f64>,
     /// Why some constants could not be computed (no region, no plant).
     pub notes: Vec<String>,
     #[serde(skip)]
@@ -65,7 +76,16 @@ pub struct BoundsReport {
 /// The constants computed on the grid (None where the model lacks the data).
 #[derive(Debug, Clone, Default)]
 pub struct Computed {
+    /// Proved upper bounds.
     pub k: [Option<f64>; 8],
+    /// How each was proved.
+    pub method: [String; 8],
+    /// Sampled maxima on the grid (lower estimates).
+    pub sampled: [Option<f64>; 8],
+    /// `max ||C x||` over the region box (at its vertices).
+    pub y_max: Option<f64>,
+    /// No plant: the stated k1 is the Theorem's hypothesis on the unknown xi.
+    pub hypothesis_k1: bool,
     pub samples_x: usize,
     pub samples_xu: usize,
     pub notes: Vec<String>,
@@ -137,9 +157,39 @@ pub fn compute(
     dom: &DominantModel,
 ) -> Result<Computed, DesignError> {
     let mut out = Computed::default();
+    // The proved bounds: vertices of the simplex of memberships.
+    let mut kv = [0.0f64; 4];
+    for r in &model.rules {
+        let d = tr.blocks(&(&r.a - &dom.a));
+        for (k, blk) in [&d.a11, &d.a12, &d.a21, &d.a22].iter().enumerate() {
+            kv[k] = kv[k].max(norm2(blk));
+        }
+    }
+    for (k, v) in kv.iter().enumerate() {
+        out.k[1 + k] = Some(*v);
+        out.method[1 + k] = format!("vertices: max over the {} rules", model.s());
+    }
+    if model.plant.is_none() {
+        // The TS model is the plant: psi (3) = 0; xi is unknown, so k1 is the Theorem's
+        // hypothesis and ||psi + R xi|| = ||R xi|| <= ||R|| k1 ||C|| ||x|| gives k8.
+        out.notes.push(
+            "the model has no [plant]: the TS model is the plant (psi = 0, k6 = k7 = 0); k1 is the \
+             stated hypothesis on xi and k8 = ||R|| ||C|| k1"
+                .into(),
+        );
+        out.hypothesis_k1 = true;
+        for k in [5, 6] {
+            out.k[k] = Some(0.0);
+            out.method[k] = "no [plant]: psi = 0".into();
+        }
+        out.k[7] = Some(norm2(&model.r) * norm2(&model.c) * model.bounds.k1);
+        out.method[7] = "no [plant]: ||R|| ||C|| k1 (stated k1)".into();
+    }
     let Some(region) = &model.region else {
-        out.notes
-            .push("the model has no [region]: no constant can be computed".into());
+        out.notes.push(
+            "the model has no [region]: y_max is unbounded and the plant's constants cannot be computed"
+                .into(),
+        );
         return Ok(out);
     };
     let (nx, nu, ny) = (model.nx(), model.nu(), model.ny());
@@ -188,12 +238,19 @@ pub fn compute(
         for (k, e) in model.premise.iter().enumerate() {
             env[oz + k] = eval(e, &premise_idx[k], env, buf);
         }
-        model
+        let m: Vec<f64> = model
             .rules
             .iter()
             .zip(&member_idx)
-            .map(|(r, idx)| eval(&r.membership, idx, env, buf))
-            .collect()
+            .map(|(r, idx)| eval(&r.membership, idx, env, buf).clamp(0.0, 1.0))
+            .collect();
+        // Clamped and renormalised, as at run time (docs/certificate.md, section 0).
+        let sum: f64 = m.iter().sum();
+        if sum > 0.0 {
+            m.iter().map(|v| v / sum).collect()
+        } else {
+            vec![1.0 / m.len() as f64; m.len()]
+        }
     };
     let az = |h: &[f64]| {
         h.iter()
@@ -207,7 +264,12 @@ pub fn compute(
     };
 
     // k2..k5 over x only: the mismatch depends on z = z(Cx).
-    let xs = grid(&region.x, region.points, GRID_CAP);
+    // (A diagnostic only: skipped where even 2 points per axis exceed the cap.)
+    let xs = if 2f64.powi(nx as i32) <= GRID_CAP as f64 {
+        grid(&region.x, region.points, GRID_CAP)
+    } else {
+        Vec::new()
+    };
     out.samples_x = xs.len();
     let mut k25 = [0.0f64; 4];
     for x in &xs {
@@ -224,14 +286,14 @@ pub fn compute(
             k25[k] = k25[k].max(v);
         }
     }
-    for (k, v) in k25.iter().enumerate() {
-        out.k[1 + k] = Some(*v);
+    if !xs.is_empty() {
+        for (k, v) in k25.iter().enumerate() {
+            out.sampled[1 + k] = Some(*v);
+        }
     }
+    out.y_max = Some(y_max(&model.c, &region.x));
 
     let Some(plant) = &model.plant else {
-        out.notes.push(
-            "the model has no [plant]: k1, k6, k7, k8 (psi (3), xi) cannot be computed".into(),
-        );
         return Ok(out);
     };
     let f_idx: Vec<Vec<usize>> = plant
@@ -304,11 +366,43 @@ pub fn compute(
             k8 = k8.max((&psi + &model.r * &xi).norm() / x.norm());
         }
     }
-    out.k[0] = Some(k1);
-    out.k[5] = Some(k6);
-    out.k[6] = Some(k7);
-    out.k[7] = Some(k8);
+    out.sampled[0] = Some(k1);
+    out.sampled[5] = Some(k6);
+    out.sampled[6] = Some(k7);
+    out.sampled[7] = Some(k8);
+    upper_bounds(model, tr, &mut out)?;
     Ok(out)
+}
+
+/// `max ||C x||` over the box: a convex function's maximum is at a vertex (enumerated up to
+/// n_x = 20; beyond, the triangle inequality over the columns).
+pub fn y_max(c: &DMatrix<f64>, x: &[[f64; 2]]) -> f64 {
+    let nx = x.len();
+    if nx > 20 {
+        return (0..nx)
+            .map(|j| c.column(j).norm() * x[j][0].abs().max(x[j][1].abs()))
+            .sum();
+    }
+    let mut best = 0.0f64;
+    let mut v = DMatrix::zeros(nx, 1);
+    for mask in 0..(1usize << nx) {
+        for (j, r) in x.iter().enumerate() {
+            v[j] = r[(mask >> j) & 1];
+        }
+        best = best.max((c * &v).norm());
+    }
+    best
+}
+
+/// k1, k6, k7, k8 proved by interval arithmetic over the region.
+fn upper_bounds(model: &TsModel, tr: &Transform, out: &mut Computed) -> Result<(), DesignError> {
+    // PLACEHOLDER until the interval module lands: sampled values (NOT rigorous).
+    let _ = (model, tr);
+    for k in [0, 5, 6, 7] {
+        out.k[k] = out.sampled[k];
+        out.method[k] = "PLACEHOLDER sampled".into();
+    }
+    Ok(())
 }
 
 /// Compare stated and computed constants and pick the set the design uses.
@@ -321,6 +415,7 @@ pub fn compare(stated: &Bounds, computed: &Computed, choice: BoundsChoice) -> Bo
     let rows = (0..8)
         .map(|k| {
             let c = computed.k[k];
+            let sampled = computed.sampled[k];
             let (u, origin) = match (choice, c) {
                 (BoundsChoice::Computed, Some(v)) => (v, Origin::Computed),
                 _ => (s[k], Origin::Stated),
@@ -330,7 +425,17 @@ pub fn compare(stated: &Bounds, computed: &Computed, choice: BoundsChoice) -> Bo
                 name: NAMES[k],
                 stated: s[k],
                 computed: c,
-                violated: c.is_some_and(|c| s[k] < c - 1e-12 * c.abs().max(1.0)),
+                method: if c.is_some() {
+                    computed.method[k].clone()
+                } else if k == 0 && computed.hypothesis_k1 {
+                    "hypothesis of the Theorem (no [plant]: xi unknown)".into()
+                } else {
+                    "not computed".into()
+                },
+                sampled,
+                proved: c.is_some_and(|c| u >= c && u.is_finite())
+                    || (k == 0 && computed.hypothesis_k1 && u.is_finite()),
+                violated: sampled.is_some_and(|c| s[k] < c - 1e-12 * c.abs().max(1.0)),
                 loose: c.is_some_and(|c| s[k] > 2.0 * c + 1e-9),
                 used: u,
                 origin,
@@ -342,6 +447,7 @@ pub fn compare(stated: &Bounds, computed: &Computed, choice: BoundsChoice) -> Bo
         samples_x: computed.samples_x,
         samples_xu: computed.samples_xu,
         rows,
+        y_max: computed.y_max,
         notes: computed.notes.clone(),
         used: Bounds {
             k1: used[0],

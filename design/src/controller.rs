@@ -16,8 +16,13 @@ use ts_model::model::Objective;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Block22 {
-    /// NOTES.md: `-lambda H T' - lambda T H + lambda I`.
+    /// Sound (docs/certificate.md, section 4): Property 2 with `A = lambda W H`, `B = lambda I`,
+    /// `W = (T'T)^(1/2)`: `-lambda (H W + W H) + lambda I`. Equal to `Corrected` for T = I; does
+    /// not depend on how the model is written.
     #[default]
+    Sound,
+    /// The paper's form with the sign corrected: `-lambda H T' - lambda T H + lambda I`. Needs
+    /// -T Hurwitz, so the same plant with permuted states or a negated sensor is refused.
     Corrected,
     /// As printed: `-lambda H T' + lambda T H + lambda I`. Only its symmetric part `lambda I`
     /// enters a quadratic form, so it is infeasible for any data (kept to show that).
@@ -34,6 +39,8 @@ pub struct ControllerProblem {
     /// (A_i, B_i) of the rules.
     pub rules: Vec<(DMatrix<f64>, DMatrix<f64>)>,
     pub t: DMatrix<f64>,
+    /// `W = (T'T)^(1/2)`.
+    pub w: DMatrix<f64>,
     pub lambda: f64,
     pub k8: f64,
     pub delta: f64,
@@ -73,11 +80,16 @@ pub struct ControllerResult {
     pub passed: bool,
 }
 
-fn block22_value(h: &DMatrix<f64>, t: &DMatrix<f64>, lambda: f64, which: Block22) -> DMatrix<f64> {
+fn block22_value(p: &ControllerProblem, h: &DMatrix<f64>) -> DMatrix<f64> {
+    let (t, lambda) = (&p.t, p.lambda);
     let n = h.nrows();
     let i = DMatrix::<f64>::identity(n, n);
     let ht = h * t.transpose();
-    match which {
+    match p.block22 {
+        Block22::Sound => {
+            let hw = h * &p.w;
+            -(&hw * lambda) - hw.transpose() * lambda + i * lambda
+        }
         Block22::Corrected => -(&ht * lambda) - ht.transpose() * lambda + i * lambda,
         // Symmetric part of -lambda H T' + lambda T H + lambda I.
         Block22::Printed => i * lambda,
@@ -110,7 +122,7 @@ pub fn f_il(
             vec![Some(gamma), Some(b * &s[l]), Some(h * p.k8)],
             vec![
                 None,
-                Some(block22_value(h, &p.t, p.lambda, p.block22)),
+                Some(block22_value(p, h)),
                 None,
             ],
             vec![None, None, Some(-&eye * mu)],
@@ -151,6 +163,11 @@ fn f_il_affine(
     let mu_i = mu.times_identity(n);
     let gamma = h.lmul(a).sub(&s[l].lmul(b)).plus_t().add(&mu_i);
     let x22 = match p.block22 {
+        Block22::Sound => h
+            .rmul(&p.w)
+            .plus_t()
+            .scale(-p.lambda)
+            .add(&Affine::scaled_identity(n, p.lambda)),
         Block22::Corrected => h
             .rmul(&p.t.transpose())
             .plus_t()
@@ -210,12 +227,12 @@ pub fn necessary_conditions(p: &ControllerProblem) -> Vec<String> {
                 out.push(format!(
                     "the (2,2) block -lambda (H T' + T H) + lambda I < 0 with H > 0 needs -T \
                      Hurwitz, but -T has an eigenvalue with real part {re:.6} (T = {}); the \
-                     reading Block22::Gram (-2 lambda H + lambda (T'T)^-1) does not need it",
+                     sound reading (-lambda (H W + W H) + lambda I, W = (T'T)^1/2) does not need it",
                     fmt_rows(&p.t)
                 ));
             }
         }
-        Block22::Gram => {}
+        Block22::Gram | Block22::Sound => {}
     }
     if p.lambda <= 0.0 {
         out.push(format!("lambda = {} must be positive", p.lambda));

@@ -1,17 +1,19 @@
 //! Offline design of the sliding-mode-observer-based fuzzy controller (paper Sections II-III).
 //!
-//! Steps, with the readings of NOTES.md:
+//! Steps, in the proof's order (docs/certificate.md derives each condition):
 //! 1. dominant model A_j, B_j (5)/(62) and the transformation T of (10) ([`transform`]);
-//! 2. observer gains G1, G2 (32) and the observer conditions (47) ([`observer`]);
-//! 3. the bounds of the Theorem verified a posteriori on the model's region ([`bounds`]);
+//! 2. the bounds of the Theorem proved on the model's region ([`bounds`]);
+//! 3. observer gains G1, G2 (32) and the observer conditions (47) ([`observer`]);
 //! 4. controller LMIs (55)-(58) with clarabel ([`controller`], builder in [`lmi`]);
-//! 5. an independent nalgebra re-check of every condition ([`recheck`]).
+//! 5. an independent nalgebra re-check of every condition ([`recheck`]), margins, decay rate and
+//!    where the certificate holds ([`certificate`]).
 //!
 //! Entry point: [`design`].
 
 extern crate openblas_src;
 
 pub mod bounds;
+pub mod certificate;
 pub mod controller;
 pub mod error;
 pub mod linalg;
@@ -25,7 +27,7 @@ pub mod transform;
 pub use bounds::{BoundsChoice, BoundsReport};
 pub use controller::{Block22, ControllerResult};
 pub use error::DesignError;
-pub use observer::{ObserverGains, ObserverResult};
+pub use observer::{ObserverGains, ObserverResult, Reading};
 pub use transform::{DominantModel, Transform};
 
 use linalg::to_rows;
@@ -49,8 +51,10 @@ pub struct DesignOptions {
     pub verify_gains: bool,
     /// Margin of the strict inequalities (`<= -delta I`); the re-check requires delta / 2.
     pub delta: f64,
-    /// Reading of the (2,2) block of (53)-(58); default NOTES.md's correction.
+    /// Reading of the (2,2) block of (53)-(58); default the sound one (W = (T'T)^1/2).
     pub block22: Block22,
+    /// Sound conditions (default) or the paper's printed forms of (46)-(47).
+    pub reading: Reading,
 }
 
 impl Default for DesignOptions {
@@ -62,7 +66,8 @@ impl Default for DesignOptions {
             use_published_gains: false,
             verify_gains: false,
             delta: 1e-4,
-            block22: Block22::Corrected,
+            block22: Block22::Sound,
+            reading: Reading::Sound,
         }
     }
 }
@@ -84,6 +89,10 @@ pub struct Design {
     pub controller: ControllerResult,
     /// The published K_l verified at lambda (when requested).
     pub verification: Option<ControllerResult>,
+    /// The observer conditions' data for the exported gains.
+    pub observer_data: observer::ObserverData,
+    /// The certificate of the exported gains (docs/certificate.md).
+    pub certificate: certificate::Certificate,
     /// Every failed condition; empty iff the exported gains are certified.
     pub failures: Vec<String>,
 }
@@ -170,7 +179,26 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
     let k = bounds.used;
     let alpha = model.design.alpha;
 
-    let observer = observer::solve(&dom.blocks, &a_s, &k, lambda, alpha, opts.delta);
+    // The gains that will be exported: (32) or the published override.
+    let published = model.published.as_ref();
+    let mut published_g = g.clone();
+    if let Some(p) = published {
+        if let Some(g1) = &p.g1 {
+            check_shape("published G1", g1, (nx, ny))?;
+            published_g.g1 = g1.clone();
+        }
+        if let Some(g2) = &p.g2 {
+            check_shape("published G2", g2, (nx, ny))?;
+            published_g.g2 = g2.clone();
+        }
+    }
+    let exported_g = if opts.use_published_gains {
+        &published_g
+    } else {
+        &g
+    };
+    let observer_data = observer_data(model, &tr, &dom, exported_g, &bounds, lambda, opts)?;
+    let observer = observer::solve(&observer_data);
 
     let problem = controller::ControllerProblem {
         rules: model
@@ -179,6 +207,7 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
             .map(|r| (r.a.clone(), r.b.clone()))
             .collect(),
         t: tr.t.clone(),
+        w: tr.w.clone(),
         lambda,
         k8: k.k8,
         delta: opts.delta,
@@ -202,6 +231,8 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
             ctrl = feas;
         }
     }
+    let mut failures = bound_failures(&bounds, opts.reading);
+    failures.extend(observer_failures(&observer, &bounds));
     if !ctrl.status.has_solution() {
         let mut reason = format!(
             "solver status {} ({:?}) with margin delta = {:e}, k8 = {}",
@@ -211,10 +242,15 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
             reason.push_str("; ");
             reason.push_str(n);
         }
-        return Err(DesignError::ControllerInfeasible { lambda, reason });
+        if failures.is_empty() {
+            return Err(DesignError::ControllerInfeasible { lambda, reason });
+        }
+        // The observer (earlier in the proof) already fails: report it first.
+        failures.push(format!(
+            "controller LMIs (55)-(58) at lambda = {lambda}: {reason}"
+        ));
     }
 
-    let published = model.published.as_ref();
     let verification = if opts.verify_gains || opts.use_published_gains {
         let p = published.ok_or_else(|| {
             DesignError::Options(format!(
@@ -239,27 +275,16 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         None
     };
 
-    let p21 = observer.p21_for_runtime(&a_s);
+    let p21 = observer.p21_for_runtime(&observer_data.a_s);
     let designed = controller_gains(GainSource::Designed, &g, &ctrl.k, alpha, &p21);
     let published_gains = match published {
-        Some(p) if p.k.len() == ns => {
-            let mut pg = g.clone();
-            if let Some(g1) = &p.g1 {
-                check_shape("published G1", g1, (nx, ny))?;
-                pg.g1 = g1.clone();
-            }
-            if let Some(g2) = &p.g2 {
-                check_shape("published G2", g2, (nx, ny))?;
-                pg.g2 = g2.clone();
-            }
-            Some(controller_gains(
-                GainSource::Published,
-                &pg,
-                &p.k,
-                alpha,
-                &p21,
-            ))
-        }
+        Some(p) if p.k.len() == ns => Some(controller_gains(
+            GainSource::Published,
+            &published_g,
+            &p.k,
+            alpha,
+            &p21,
+        )),
         _ => None,
     };
     let (gains, alternatives) = if opts.use_published_gains {
@@ -271,32 +296,14 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         (designed.clone(), published_gains.into_iter().collect())
     };
 
-    let mut failures = Vec::new();
-    if !observer.passed {
-        let why = if observer.necessary.is_empty() {
-            observer.diagnosis.join("; ")
-        } else {
-            observer.necessary.join("; ")
-        };
-        failures.push(format!(
-            "observer (47) not certified ({}, bounds {:?}): {why}",
-            observer.solver_status, bounds.choice
-        ));
-        failures.extend(observer.checks.iter().filter(|c| !c.passed).map(|c| {
-            format!(
-                "observer re-check {}: {} = {:e}",
-                c.name, c.requirement, c.value
-            )
-        }));
-    }
-    if !ctrl.passed {
+    if ctrl.status.has_solution() && !ctrl.passed {
         failures.extend(ctrl.checks.iter().filter(|c| !c.passed).map(|c| {
             format!(
                 "controller re-check {}: {} fails, value {:e}",
                 c.name, c.requirement, c.value
             )
         }));
-        if failures.is_empty() || ctrl.checks.is_empty() {
+        if ctrl.checks.is_empty() {
             failures.push("controller re-check failed".into());
         }
     }
@@ -317,6 +324,20 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
             failures.push(msg);
         }
     }
+    let exported_ctrl = if opts.use_published_gains {
+        verification.as_ref().expect("verified above")
+    } else {
+        &ctrl
+    };
+    let certificate = certificate::Certificate::new(
+        model,
+        &tr,
+        &observer_data,
+        &observer,
+        exported_ctrl,
+        &bounds,
+        &failures,
+    );
 
     let mut d = Design {
         file: DesignFile {
@@ -337,8 +358,107 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         observer,
         controller: ctrl,
         verification,
+        observer_data,
+        certificate,
         failures,
     };
     d.file.report = report::json(&d);
     Ok(d)
+}
+
+/// The observer conditions' data for the exported gains G1, G2 (docs/certificate.md, section 0).
+fn observer_data(
+    model: &TsModel,
+    tr: &Transform,
+    dom: &DominantModel,
+    g: &ObserverGains,
+    bounds: &BoundsReport,
+    lambda: f64,
+    opts: &DesignOptions,
+) -> Result<observer::ObserverData, DesignError> {
+    let (n1, ny) = (tr.n1, tr.ny);
+    let tg2 = &tr.t * &g.g2;
+    let mut want = DMatrix::zeros(n1 + ny, ny);
+    want.rows_mut(n1, ny).fill_with_identity();
+    if (&tg2 - &want).amax() > 1e-9 * g.g2.amax().max(1.0) {
+        return Err(DesignError::Input(format!(
+            "G2 = {} gives T G2 = {}, not [0; I]: the injection (19) would enter the unmeasured \
+             error e_v^11 and no condition of the Theorem covers that",
+            linalg::fmt_rows(&g.g2),
+            linalg::fmt_rows(&tg2)
+        )));
+    }
+    let tg1 = &tr.t * &g.g1;
+    let b = &dom.blocks;
+    let d12 = &b.a12 - tg1.rows(0, n1);
+    let a_s = &b.a22 - tg1.rows(n1, ny);
+    let k = bounds.used;
+    let cr = linalg::norm2(&(&model.c * &model.r));
+    let xi21 = match opts.reading {
+        Reading::Sound => cr * k.k1 * bounds.y_max.unwrap_or(f64::INFINITY),
+        Reading::Paper => 0.0,
+    };
+    Ok(observer::ObserverData {
+        a11: b.a11.clone(),
+        a21: b.a21.clone(),
+        a_s,
+        k3e: k.k3 + linalg::norm2(&d12),
+        k,
+        xi21,
+        lambda,
+        alpha: model.design.alpha,
+        delta: opts.delta,
+        reading: opts.reading,
+    })
+}
+
+/// In the sound reading every bound used must be proved.
+fn bound_failures(b: &BoundsReport, reading: Reading) -> Vec<String> {
+    if reading == Reading::Paper {
+        return Vec::new();
+    }
+    b.rows
+        .iter()
+        .filter(|r| !r.proved)
+        .map(|r| match r.computed {
+            Some(c) => format!(
+                "bound {} = {} ({:?}) is not proved: the proved upper bound is {c} ({})",
+                r.name, r.used, r.origin, r.method
+            ),
+            None => format!(
+                "bound {} = {} ({:?}) is not proved: {}",
+                r.name,
+                r.used,
+                r.origin,
+                if b.notes.is_empty() {
+                    "it could not be computed".to_string()
+                } else {
+                    b.notes.join("; ")
+                }
+            ),
+        })
+        .collect()
+}
+
+fn observer_failures(o: &ObserverResult, b: &BoundsReport) -> Vec<String> {
+    if o.passed {
+        return Vec::new();
+    }
+    let first = o.first_failure.as_deref().unwrap_or("(47)");
+    let why = if o.necessary.is_empty() {
+        o.diagnosis.join("; ")
+    } else {
+        o.necessary.join("; ")
+    };
+    let mut out = vec![format!(
+        "observer condition {first} fails ({}, bounds {:?}): {why}",
+        o.solver_status, b.choice
+    )];
+    out.extend(o.checks.iter().filter(|c| !c.passed).map(|c| {
+        format!(
+            "observer re-check {}: {} = {:e}",
+            c.name, c.requirement, c.value
+        )
+    }));
+    out
 }

@@ -1,16 +1,16 @@
 //! Observer: gains (32) and the conditions (47) (with (20), (25), (46)) as an SDP.
 //!
-//! Reading (NOTES.md): the off-diagonal block of (46) is `-A_j^21' P^21` (from (44)); the
-//! alpha condition is checked in both the printed form of (47) and the form consistent with the
-//! indices of (22):
-//! - printed: `alpha > k2 E11 r + k3 E11 + k4 E21 + k6 + k7`,
-//! - (22):    `alpha > k3 E11 r + k4 E11 + k5 E21 + k6 + k7`, with `r = ||P11|| / ||P21||`.
+//! Two readings (docs/certificate.md, section 3):
+//! - `sound` (default): (46) with `2 k2 ||P11|| I` (the norm bound (22) gives a norm, not P11),
+//!   bounded convexly by `P11 <= p11 I`; alpha from (28) with (22):
+//!   `alpha > k3e E11 r + k4 E11 + k5 E21 + k7 + ||C R|| k1 y_max`; and, when k6 > 0, the ball
+//!   condition `2 k6 p11 / lambda < E11`.
+//! - `paper`: (46) with `2 k2 P11`; alpha in the printed indices and in those of (22), without xi.
 //!
-//! Normalisation: (47) is homogeneous in (P, Q, lambda), so its feasibility does not depend on
-//! lambda. We keep lambda as given and fix the scale by `P21 >= p I, p >= 1`; the nonconvex
-//! ratio r is bounded by the convex `P11 <= rho p I` (then `r <= rho`), with rho the largest
-//! ratio both alpha readings allow. Objective: minimise tr P11 + tr P21 (the smallest
-//! certificate). Strict inequalities get the margin delta.
+//! The off-diagonal block of (46) is `-A_j^21' P^21` (from (44)). Normalisation: (47) is
+//! homogeneous in (P, Q, lambda); with lambda as given, `P21 >= p I, p >= 1` fixes the scale, and
+//! `p11 <= rho p` bounds `r = ||P11|| / ||P21||` by rho, the largest ratio alpha allows. Objective:
+//! minimise tr P11 + tr P21. Strict inequalities get the margin delta.
 
 use crate::linalg::{lyapunov, max_real_eig, norm2};
 use crate::lmi::{Affine, Sdp, SdpStatus};
@@ -18,7 +18,6 @@ use crate::recheck::{self, Check};
 use crate::transform::{Blocks, Transform};
 use nalgebra::DMatrix;
 use serde::Serialize;
-use ts_model::model::Bounds;
 
 /// G1, G2 of (32).
 #[derive(Debug, Clone)]
@@ -41,45 +40,87 @@ pub fn gains(tr: &Transform, blocks: &Blocks, a_s: &DMatrix<f64>) -> ObserverGai
     }
 }
 
-/// The alpha condition's right-hand side `c0 + c1 r` in both readings.
-#[derive(Debug, Clone, Copy, Serialize)]
+/// Which form of the paper's conditions is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reading {
+    /// docs/certificate.md: every step a proved inequality.
+    #[default]
+    Sound,
+    /// The printed (46)-(47) (2 k2 P11, shifted alpha indices, no xi): not a proof for n1 > 1.
+    Paper,
+}
+
+/// What the observer conditions need, for the exported gains.
+#[derive(Debug, Clone)]
+pub struct ObserverData {
+    pub a11: DMatrix<f64>,
+    pub a21: DMatrix<f64>,
+    /// `A_s = A_j^22 - (T G1)^21`: the model's design.As for the gains of (32).
+    pub a_s: DMatrix<f64>,
+    /// The bounds used (k1..k8, E11, E21).
+    pub k: ts_model::model::Bounds,
+    /// `k3 + ||D12||`, `D12 = A_j^12 - (T G1)^11`.
+    pub k3e: f64,
+    /// `||C R|| k1 y_max`: the bound of `||xi^21||` on the region.
+    pub xi21: f64,
+    pub lambda: f64,
+    pub alpha: f64,
+    pub delta: f64,
+    pub reading: Reading,
+}
+
+/// The alpha condition's right-hand sides `c0 + c1 r`, one per form checked.
+#[derive(Debug, Clone, Serialize)]
 pub struct AlphaTerms {
     pub alpha: f64,
-    pub printed_const: f64,
-    pub printed_ratio_coef: f64,
-    pub shifted_const: f64,
-    pub shifted_ratio_coef: f64,
+    /// (form, c0, c1): sound: one form; paper: printed and (22) indices.
+    pub forms: Vec<(String, f64, f64)>,
 }
 
 impl AlphaTerms {
-    pub fn new(alpha: f64, k: &Bounds) -> AlphaTerms {
+    pub fn new(d: &ObserverData) -> AlphaTerms {
+        let k = &d.k;
+        let forms = match d.reading {
+            Reading::Sound => vec![(
+                "(28) with (22)".to_string(),
+                k.k4 * k.ev11 + k.k5 * k.ev21 + k.k7 + d.xi21,
+                d.k3e * k.ev11,
+            )],
+            Reading::Paper => vec![
+                (
+                    "printed".to_string(),
+                    k.k3 * k.ev11 + k.k4 * k.ev21 + k.k6 + k.k7,
+                    k.k2 * k.ev11,
+                ),
+                (
+                    "(22) indices".to_string(),
+                    k.k4 * k.ev11 + k.k5 * k.ev21 + k.k6 + k.k7,
+                    d.k3e * k.ev11,
+                ),
+            ],
+        };
         AlphaTerms {
-            alpha,
-            printed_const: k.k3 * k.ev11 + k.k4 * k.ev21 + k.k6 + k.k7,
-            printed_ratio_coef: k.k2 * k.ev11,
-            shifted_const: k.k4 * k.ev11 + k.k5 * k.ev21 + k.k6 + k.k7,
-            shifted_ratio_coef: k.k3 * k.ev11,
+            alpha: d.alpha,
+            forms,
         }
     }
-    /// The larger right-hand side at ratio r.
-    pub fn required(&self, r: f64) -> (f64, f64) {
-        (
-            self.printed_const + self.printed_ratio_coef * r,
-            self.shifted_const + self.shifted_ratio_coef * r,
-        )
+    /// The right-hand side of each form at ratio r.
+    pub fn required(&self, r: f64) -> Vec<(String, f64)> {
+        self.forms
+            .iter()
+            .map(|(n, c0, c1)| (n.clone(), c0 + c1 * r))
+            .collect()
     }
-    /// Largest ratio r both readings allow (inf if r does not enter), None if alpha is too small
+    /// Largest ratio r every form allows (inf if r does not enter), None if alpha is too small
     /// for any r.
     pub fn max_ratio(&self) -> Option<f64> {
         let mut rho = f64::INFINITY;
-        for (c0, c1) in [
-            (self.printed_const, self.printed_ratio_coef),
-            (self.shifted_const, self.shifted_ratio_coef),
-        ] {
-            if self.alpha <= c0 {
+        for (_, c0, c1) in &self.forms {
+            if !(self.alpha > *c0) {
                 return None;
             }
-            if c1 > 0.0 {
+            if *c1 > 0.0 {
                 rho = rho.min((self.alpha - c0) / c1);
             }
         }
@@ -94,25 +135,33 @@ pub struct ObserverCertificate {
     pub p21: DMatrix<f64>,
     pub q_tilde: DMatrix<f64>,
     pub q21: DMatrix<f64>,
+    /// `||P11||`, the p11 of (46) in the re-check.
+    pub p11_bound: f64,
 }
 
 /// The observer conditions' outcome.
 #[derive(Debug, Clone)]
 pub struct ObserverResult {
+    pub reading: Reading,
     pub lambda: f64,
     pub delta: f64,
     pub k2: f64,
+    pub k6: f64,
     pub alpha: AlphaTerms,
     /// Violated analytic necessary conditions, each with its reason.
     pub necessary: Vec<String>,
     pub status: SdpStatus,
     pub solver_status: String,
     pub certificate: Option<ObserverCertificate>,
-    /// Re-check at the certificate.
+    /// Re-check at the certificate, in the proof's order.
     pub checks: Vec<Check>,
-    /// When infeasible: which single condition's removal makes the rest feasible.
+    /// The first condition, in the proof's order, that fails (solver or re-check).
+    pub first_failure: Option<String>,
+    /// When infeasible: the proof-order prefix that first becomes infeasible.
     pub diagnosis: Vec<String>,
     pub ratio: Option<f64>,
+    /// `2 k6 p11 / lambda` when k6 > 0: e_v converges into this ball (O5).
+    pub ultimate_bound: Option<f64>,
     pub passed: bool,
 }
 
@@ -127,35 +176,34 @@ impl ObserverResult {
     }
 }
 
-/// Condition names, used for diagnosis by removal.
-const C46: &str = "(46)";
-const C25: &str = "(25)";
-const C20: &str = "(20)";
-const CALPHA: &str = "alpha (47)";
+/// Condition names, in the proof's order (docs/certificate.md, section 3).
+pub const C20: &str = "(20)";
+pub const C25: &str = "(25)";
+pub const CP11: &str = "P11 <= p11 I";
+pub const C46: &str = "(46)";
+pub const CALPHA: &str = "alpha (47)";
+pub const CBALL: &str = "k6 ball (30)";
+const PROOF_ORDER: [&str; 5] = [C20, C25, C46, CALPHA, CBALL];
 
 /// Analytic necessary conditions of (47), each violated one with the reason.
-pub fn necessary_conditions(
-    blocks: &Blocks,
-    a_s: &DMatrix<f64>,
-    k2: f64,
-    alpha: &AlphaTerms,
-) -> Vec<String> {
+pub fn necessary_conditions(d: &ObserverData, alpha: &AlphaTerms) -> Vec<String> {
     let mut out = Vec::new();
-    let re_s = max_real_eig(a_s);
+    let re_s = max_real_eig(&d.a_s);
     if re_s >= 0.0 {
         out.push(format!(
             "(20): A_s is not Hurwitz (max Re eig = {re_s:.6}), so no P21 > 0 gives A_s'P21 + P21 A_s <= -Q21 < 0"
         ));
     }
-    let n1 = blocks.a11.nrows();
+    let n1 = d.a11.nrows();
+    let k2 = d.k.k2;
     if n1 > 0 {
-        let shifted = &blocks.a11 + DMatrix::identity(n1, n1) * k2;
+        let shifted = &d.a11 + DMatrix::identity(n1, n1) * k2;
         let re = max_real_eig(&shifted);
         if re >= -1e-12 {
-            let re11 = max_real_eig(&blocks.a11);
+            let re11 = max_real_eig(&d.a11);
             out.push(format!(
                 "(25) + (46): (25) gives Q~ <= -(A11'P11 + P11 A11) while the (1,1) block of (46) \
-                 needs Q~ >= 2 k2 P11 + lambda I; together -(A11 + k2 I)'P11 - P11 (A11 + k2 I) >= \
+                 needs Q~ >= 2 k2 ||P11|| I + lambda I; together -(A11 + k2 I)'P11 - P11 (A11 + k2 I) >= \
                  lambda I > 0, which needs A_j^11 + k2 I Hurwitz. Here max Re eig(A_j^11) = {re11:.6} \
                  and k2 = {k2}, so A_j^11 + k2 I has max Re eig {re:.6} >= 0: infeasible for every \
                  lambda. It needs k2 < {:.6}",
@@ -164,29 +212,39 @@ pub fn necessary_conditions(
         }
     }
     if alpha.max_ratio().is_none() {
-        let (p, s) = alpha.required(0.0);
+        let req: Vec<String> = alpha
+            .required(0.0)
+            .iter()
+            .map(|(n, v)| format!("{n}: {v:.6}"))
+            .collect();
         out.push(format!(
-            "alpha (47): alpha = {} does not exceed the ratio-free part of the condition \
-             (printed reading {p:.6}, (22) reading {s:.6})",
-            alpha.alpha
+            "alpha (47): alpha = {} does not exceed the ratio-free part of the condition ({})",
+            alpha.alpha,
+            req.join(", ")
         ));
     }
     out
 }
 
+/// The stage of [`PROOF_ORDER`] a constraint belongs to (None: always kept).
+fn stage(name: &str) -> Option<usize> {
+    match name {
+        C20 => Some(0),
+        C25 | CP11 => Some(1),
+        C46 => Some(2),
+        CALPHA => Some(3),
+        CBALL => Some(4),
+        _ => None,
+    }
+}
+
 /// Build and solve (47); re-check the certificate with nalgebra.
-pub fn solve(
-    blocks: &Blocks,
-    a_s: &DMatrix<f64>,
-    k: &Bounds,
-    lambda: f64,
-    alpha: f64,
-    delta: f64,
-) -> ObserverResult {
-    let n1 = blocks.a11.nrows();
-    let ny = a_s.nrows();
-    let alpha_t = AlphaTerms::new(alpha, k);
-    let necessary = necessary_conditions(blocks, a_s, k.k2, &alpha_t);
+pub fn solve(d: &ObserverData) -> ObserverResult {
+    let n1 = d.a11.nrows();
+    let ny = d.a_s.nrows();
+    let (k, lambda, delta) = (&d.k, d.lambda, d.delta);
+    let alpha_t = AlphaTerms::new(d);
+    let necessary = necessary_conditions(d, &alpha_t);
 
     let mut sdp = Sdp::new();
     let p11 = sdp.symmetric(n1);
@@ -194,90 +252,130 @@ pub fn solve(
     let qt = sdp.symmetric(n1);
     let q21 = sdp.symmetric(ny);
     let p = sdp.scalar();
+    let p11s = sdp.scalar();
+    let one = |c: f64| Affine::constant(DMatrix::from_element(1, 1, c));
     let i1 = |c: f64| Affine::scaled_identity(n1, c);
     let iy = |c: f64| Affine::scaled_identity(ny, c);
-    let p_eye = p.times_identity(ny);
-    sdp.psd("normalisation P21 >= p I", p21.sub(&p_eye));
-    sdp.psd(
-        "normalisation p >= 1",
-        p.sub(&Affine::constant(DMatrix::from_element(1, 1, 1.0))),
-    );
+    sdp.psd("normalisation P21 >= p I", p21.sub(&p.times_identity(ny)));
+    sdp.psd("normalisation p >= 1", p.sub(&one(1.0)));
     sdp.psd("P11 > 0", p11.sub(&i1(delta)));
     sdp.psd("Q~ > 0", qt.sub(&i1(delta)));
     sdp.psd("Q21 > 0", q21.sub(&iy(delta)));
-    let m46 = Affine::blocks(&[
-        vec![
-            qt.sub(&p11.scale(2.0 * k.k2)).sub(&i1(lambda)),
-            p21.lmul(&blocks.a21.transpose()).scale(-1.0),
-        ],
-        vec![p21.rmul(&blocks.a21).scale(-1.0), q21.sub(&iy(lambda))],
-    ]);
-    sdp.psd(C46, m46.sub(&Affine::scaled_identity(n1 + ny, delta)));
-    sdp.nsd(
-        C25,
-        p11.lmul(&blocks.a11.transpose())
-            .plus_t()
-            .add(&qt)
-            .add(&i1(delta)),
-    );
+    sdp.psd("P21 > 0", p21.sub(&iy(delta)));
     sdp.nsd(
         C20,
-        p21.lmul(&a_s.transpose())
+        p21.lmul(&d.a_s.transpose())
             .plus_t()
             .add(&q21)
             .add(&iy(delta)),
     );
+    sdp.nsd(
+        C25,
+        p11.lmul(&d.a11.transpose())
+            .plus_t()
+            .add(&qt)
+            .add(&i1(delta)),
+    );
+    if n1 > 0 {
+        sdp.psd(CP11, p11s.times_identity(n1).sub(&p11));
+    }
+    let k2_term = match d.reading {
+        Reading::Sound => p11s.times_identity(n1).scale(2.0 * k.k2),
+        Reading::Paper => p11.scale(2.0 * k.k2),
+    };
+    let m46 = Affine::blocks(&[
+        vec![
+            qt.sub(&k2_term).sub(&i1(lambda)),
+            p21.lmul(&d.a21.transpose()).scale(-1.0),
+        ],
+        vec![p21.rmul(&d.a21).scale(-1.0), q21.sub(&iy(lambda))],
+    ]);
+    sdp.psd(C46, m46.sub(&Affine::scaled_identity(n1 + ny, delta)));
     let rho = alpha_t.max_ratio();
-    if let Some(rho) = rho.filter(|r| r.is_finite()) {
-        // P11 <= rho (1 - 1e-6) p I, with P21 >= p I: ||P11|| / ||P21|| <= rho (1 - 1e-6).
-        let p_eye1 = p.times_identity(n1);
-        sdp.psd(CALPHA, p_eye1.scale(rho * (1.0 - 1e-6)).sub(&p11));
+    match rho {
+        // p11 <= rho (1 - 1e-6) p with P21 >= p I: ||P11|| / ||P21|| <= rho (1 - 1e-6).
+        Some(rho) if rho.is_finite() && n1 > 0 => {
+            sdp.psd(CALPHA, p.scale(rho * (1.0 - 1e-6)).sub(&p11s));
+        }
+        Some(_) => {}
+        // No ratio works: an infeasible stand-in so that the proof-order diagnosis names alpha.
+        None => sdp.psd(CALPHA, one(-1.0)),
+    }
+    if d.reading == Reading::Sound && k.k6 > 0.0 && n1 > 0 {
+        // (O5): 2 k6 p11 / lambda < E11.
+        let cap = lambda * k.ev11 / (2.0 * k.k6) * (1.0 - 1e-6);
+        // A far cap only hurts the solver's conditioning; the re-check still checks it.
+        if cap < 1e6 {
+            sdp.psd(CBALL, one(cap).sub(&p11s));
+        }
     }
     sdp.minimize(&p11.trace().add(&p21.trace()));
     let sol = sdp.solve();
 
     let mut result = ObserverResult {
+        reading: d.reading,
         lambda,
         delta,
         k2: k.k2,
+        k6: k.k6,
         alpha: alpha_t,
         necessary,
         status: sol.status,
         solver_status: sol.solver_status.clone(),
         certificate: None,
         checks: Vec::new(),
+        first_failure: None,
         diagnosis: Vec::new(),
         ratio: None,
+        ultimate_bound: None,
         passed: false,
     };
     if sol.status.has_solution() {
+        let p11v = sol.value(&p11);
+        // The proof needs ||P11|| (the solver's p11 only bounds it).
+        let p11_bound = norm2(&p11v);
         let cert = ObserverCertificate {
-            p11: sol.value(&p11),
+            p11: p11v,
             p21: sol.value(&p21),
             q_tilde: sol.value(&qt),
             q21: sol.value(&q21),
+            p11_bound,
         };
-        result.checks = recheck_certificate(blocks, a_s, k, lambda, alpha, delta, &cert);
+        result.checks = recheck_certificate(d, &cert);
         result.ratio = Some(ratio(&cert));
-        result.passed = result.checks.iter().all(|c| c.passed);
+        result.first_failure = result
+            .checks
+            .iter()
+            .find(|c| !c.passed)
+            .map(|c| c.name.clone());
+        result.passed = result.first_failure.is_none();
+        if d.reading == Reading::Sound && k.k6 > 0.0 {
+            result.ultimate_bound = Some(2.0 * k.k6 * cert.p11_bound / lambda);
+        }
         result.certificate = Some(cert);
     } else {
-        // Which single condition stands in the way?
-        for c in [C46, C25, C20, CALPHA] {
-            if !sdp.constraint_names().contains(&c) {
+        // The proof-order prefix that first becomes infeasible names the obstruction.
+        let names = sdp.constraint_names();
+        for (st, c) in PROOF_ORDER.iter().enumerate() {
+            if !names.contains(c) {
                 continue;
             }
-            let s = sdp.solve_filtered(|n| n != c);
-            if s.status.has_solution() {
+            let s = sdp.solve_filtered(|n| stage(n).map_or(true, |k| k <= st));
+            if !s.status.has_solution() {
+                result.first_failure = Some(c.to_string());
                 result.diagnosis.push(format!(
-                    "feasible without {c}: {c} conflicts with the others"
+                    "{c} is the first condition in the proof's order that cannot hold together with \
+                     the ones before it ({})",
+                    s.solver_status
                 ));
+                break;
             }
         }
-        if result.diagnosis.is_empty() {
+        if result.first_failure.is_none() {
+            result.first_failure = Some(C46.to_string());
             result
                 .diagnosis
-                .push("removing any single condition does not restore feasibility".into());
+                .push("every proof-order prefix is feasible alone; the full set is not".into());
         }
     }
     result
@@ -292,51 +390,52 @@ fn ratio(c: &ObserverCertificate) -> f64 {
     }
 }
 
-/// Every condition of (47) (and the Remark's Q11 > 0 of (26)) assembled with nalgebra.
-pub fn recheck_certificate(
-    blocks: &Blocks,
-    a_s: &DMatrix<f64>,
-    k: &Bounds,
-    lambda: f64,
-    alpha: f64,
-    delta: f64,
-    c: &ObserverCertificate,
-) -> Vec<Check> {
-    let n1 = blocks.a11.nrows();
-    let ny = a_s.nrows();
+/// Every condition of (47) assembled with nalgebra, in the proof's order.
+pub fn recheck_certificate(d: &ObserverData, c: &ObserverCertificate) -> Vec<Check> {
+    let n1 = d.a11.nrows();
+    let ny = d.a_s.nrows();
+    let (k, lambda, delta) = (&d.k, d.lambda, d.delta);
     let i1 = DMatrix::<f64>::identity(n1, n1);
     let iy = DMatrix::<f64>::identity(ny, ny);
     let mut out = vec![
-        recheck::psd("P11 > 0", &c.p11, delta),
         recheck::psd("P21 > 0", &c.p21, delta),
-        recheck::psd("Q~ > 0", &c.q_tilde, delta),
         recheck::psd("Q21 > 0", &c.q21, delta),
     ];
+    let m20 = d.a_s.transpose() * &c.p21 + &c.p21 * &d.a_s + &c.q21;
+    out.push(recheck::nsd(C20, &m20, delta));
+    if n1 > 0 {
+        out.push(recheck::psd("P11 > 0", &c.p11, delta));
+        out.push(recheck::psd("Q~ > 0", &c.q_tilde, delta));
+        let m25 = d.a11.transpose() * &c.p11 + &c.p11 * &d.a11 + &c.q_tilde;
+        out.push(recheck::nsd(C25, &m25, delta));
+    }
+    let k2_term = match d.reading {
+        Reading::Sound => &i1 * (2.0 * k.k2 * c.p11_bound),
+        Reading::Paper => &c.p11 * (2.0 * k.k2),
+    };
     let m46 = recheck::sym_blocks(
         &[
             vec![
-                Some(&c.q_tilde - &c.p11 * (2.0 * k.k2) - &i1 * lambda),
-                Some(-(blocks.a21.transpose() * &c.p21)),
+                Some(&c.q_tilde - k2_term - &i1 * lambda),
+                Some(-(d.a21.transpose() * &c.p21)),
             ],
             vec![None, Some(&c.q21 - &iy * lambda)],
         ],
         &[n1, ny],
     );
-    out.push(recheck::psd("(46)", &m46, delta));
-    let m25 = blocks.a11.transpose() * &c.p11 + &c.p11 * &blocks.a11 + &c.q_tilde;
-    out.push(recheck::nsd("(25)", &m25, delta));
-    let m20 = a_s.transpose() * &c.p21 + &c.p21 * a_s + &c.q21;
-    out.push(recheck::nsd("(20)", &m20, delta));
-    if n1 > 0 {
-        if let Some(q21_inv) = c.q21.clone().try_inverse() {
-            let pa = &c.p21 * &blocks.a21;
-            let q11 = &c.q_tilde - pa.transpose() * q21_inv * pa;
-            out.push(recheck::psd("Q11 of (26) > 0 (Remark)", &q11, 0.0));
-        }
-    }
+    out.push(recheck::psd(C46, &m46, delta));
     let r = ratio(c);
-    let (p, s) = AlphaTerms::new(alpha, k).required(r);
-    out.push(recheck::greater("alpha (47) printed", "alpha", alpha, p));
-    out.push(recheck::greater("alpha (47) as (22)", "alpha", alpha, s));
+    let alpha = AlphaTerms::new(d);
+    for (form, rhs) in alpha.required(r) {
+        let name = match d.reading {
+            Reading::Sound => CALPHA.to_string(),
+            Reading::Paper => format!("{CALPHA} {form}"),
+        };
+        out.push(recheck::greater(name, "alpha", d.alpha, rhs));
+    }
+    if d.reading == Reading::Sound && k.k6 > 0.0 && n1 > 0 {
+        let rho_e = 2.0 * k.k6 * c.p11_bound / lambda;
+        out.push(recheck::greater(CBALL, "E11", k.ev11, rho_e));
+    }
     out
 }

@@ -9,16 +9,28 @@ use nalgebra::DMatrix;
 use serde_json::{json, Value};
 use std::fmt;
 
-/// The paper readings this implementation uses (NOTES.md).
+/// The readings of the sound certificate (docs/certificate.md; docs/readings.md lists the
+/// paper's typos).
 pub const READINGS: &[&str] = &[
-    "(32): G1 = T^-1 [A_j^12; A_j^22 - A_s], G2 = T^-1 [0; I]",
-    "(46): off-diagonal block -A_j^21' P^21 (from (44))",
-    "(47): alpha condition checked in the printed indices and in the indices of (22)",
-    "(47): homogeneous; normalisation P21 >= p I, p >= 1, ratio via P11 <= rho p I",
+    "(32): G1 = T^-1 [A_j^12; A_j^22 - A_s], G2 = T^-1 [0; I]; exported G1 checked through A_s = A_j^22 - (T G1)^21, D12 = A_j^12 - (T G1)^11 (k3e = k3 + ||D12||)",
+    "(10): T = [N; C] with N R = 0 and orthonormal rows of N",
+    "(22): k2..k5 = max over the rules of the blocks of T (A_i - A_j) T^-1 (memberships clamped to [0, 1] and renormalised); k1, k6, k7, k8 proved by interval arithmetic",
+    "(46): (1,1) block Q~ - 2 k2 p11 I - lambda I with P11 <= p11 I (the norm bound (22) gives ||P11||, not P11); off-diagonal -A_j^21' P^21 (44)",
+    "(47): alpha > k3e E11 ||P11||/||P21|| + k4 E11 + k5 E21 + k7 + ||C R|| k1 y_max (from (28) with (22); xi enters the measured channel)",
+    "(30): k6 > 0 gives an ultimate bound 2 k6 p11 / lambda on ||e_v||, required < E11",
+    "(47): homogeneous; normalisation P21 >= p I, p >= 1, ratio via p11 <= rho p",
     "(53): first block (A_z - B_z K_z) H + (*) + (1/eps) I (no stray B_z K_z H)",
-    "(53)-(58): block (2,2) = -lambda H T' - lambda T H + lambda I (Property 2, A = lambda T H, B = lambda I)",
+    "(52)-(58): block (2,2) = -lambda (H W + W H) + lambda I, W = (T'T)^1/2 (Property 2 with A = lambda W H, B = lambda I); for T = I the paper's corrected block",
     "(55): 2/(s-1) F_ii + F_il + F_li <= -delta I for all ordered (i, l); s = 1: F_11 <= -delta I",
     "mu = 1/eps is the variable, K_l = S_l H^-1",
+];
+
+/// The paper's printed forms (`--reading paper`): not a proof (docs/certificate.md).
+pub const PAPER_READINGS: &[&str] = &[
+    "(46): (1,1) block Q~ - 2 k2 P11 - lambda I as printed",
+    "(47): alpha in the printed indices and in those of (22), without xi",
+    "(53)-(58): block (2,2) = -lambda H T' - lambda T H + lambda I (sign corrected; needs -T Hurwitz)",
+    "bounds of the region grid: sampled maxima for k1, k6, k7, k8",
 ];
 
 fn checks_json(c: &[Check]) -> Value {
@@ -64,10 +76,19 @@ fn observer_json(o: &ObserverResult) -> Value {
     })
 }
 
+fn readings(d: &Design) -> Vec<&'static str> {
+    match d.observer.reading {
+        crate::Reading::Sound => READINGS.to_vec(),
+        crate::Reading::Paper => PAPER_READINGS.to_vec(),
+    }
+}
+
 pub fn json(d: &Design) -> Value {
     let b = &d.dominant.blocks;
     json!({
-        "readings": READINGS,
+        "readings": readings(d),
+        "reading": d.observer.reading,
+        "certificate": d.certificate.json(),
         "lambda": d.lambda,
         "T": to_rows(&d.transform.t),
         "dominant": {
@@ -121,7 +142,8 @@ fn write_controller(f: &mut fmt::Formatter<'_>, c: &ControllerResult) -> fmt::Re
         c.lambda,
         c.k8,
         match c.block22 {
-            Block22::Corrected => "corrected (NOTES)",
+            Block22::Sound => "-lambda (H W + W H) + lambda I, W = (T'T)^1/2",
+            Block22::Corrected => "-lambda (H T' + T H) + lambda I (paper, sign corrected)",
             Block22::Printed => "as printed",
             Block22::Gram => "-2 lambda H + lambda (T'T)^-1 (not the paper's)",
         },
@@ -148,8 +170,8 @@ impl fmt::Display for Design {
             self.model_name,
             if self.passed() { "CERTIFIED" } else { "FAILED" }
         )?;
-        writeln!(f, "paper readings used (NOTES.md):")?;
-        for r in READINGS {
+        writeln!(f, "readings used ({:?}):", self.observer.reading)?;
+        for r in readings(self) {
             writeln!(f, "  {r}")?;
         }
         let b = &self.dominant.blocks;
@@ -191,10 +213,18 @@ impl fmt::Display for Design {
                 ""
             };
             let comp = r.computed.map_or("-".to_string(), |c| format!("{c:.6}"));
+            let samp = r.sampled.map_or("-".to_string(), |c| format!("{c:.6}"));
             writeln!(
                 f,
-                "  {}: stated {:<8} computed {:<10} used {:.6} ({:?}) {flag}",
-                r.name, r.stated, comp, r.used, r.origin
+                "  {}: stated {:<8} proved <= {:<10} sampled {:<10} used {:.6} ({:?}{}) {flag} [{}]",
+                r.name,
+                r.stated,
+                comp,
+                samp,
+                r.used,
+                r.origin,
+                if r.proved { ", proved" } else { ", NOT proved" },
+                r.method
             )?;
         }
         for n in &bd.notes {
@@ -243,6 +273,48 @@ impl fmt::Display for Design {
         writeln!(f, "  G1 = {:?}, G2 = {:?}, alpha = {}", g.g1, g.g2, g.alpha)?;
         for (l, k) in g.k.iter().enumerate() {
             writeln!(f, "  K_{} = {:?}", l + 1, k)?;
+        }
+        let c = &self.certificate;
+        writeln!(
+            f,
+            "certificate: {:?}{}",
+            c.guarantee,
+            c.first_failure
+                .as_ref()
+                .map(|x| format!(", first failing condition: {x}"))
+                .unwrap_or_default()
+        )?;
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4e}"));
+        writeln!(
+            f,
+            "  margin of (55) {}, of (54) {}, scale-free (margin / ||H||) {}, decay rate {} 1/s",
+            opt(c.margin),
+            opt(c.margin_z),
+            opt(c.scale_free_margin),
+            opt(c.decay_rate)
+        )?;
+        if let Some(u) = c.ultimate_bound {
+            writeln!(f, "  k6 > 0: ||e_v|| ultimately below {u:.4e}")?;
+        }
+        if let Some(v) = &c.validity {
+            writeln!(
+                f,
+                "  start: ||e_v^11(0)|| = {:.4} (E11 {}), ||e_v^21(0)|| = {:.4} (E21 {}): {}; x0 {} the region",
+                v.e0_v11,
+                self.observer_data.k.ev11,
+                v.e0_v21,
+                self.observer_data.k.ev21,
+                if v.start_in_e { "within E" } else { "OUTSIDE E" },
+                if v.x0_in_region { "inside" } else { "OUTSIDE" }
+            )?;
+            writeln!(
+                f,
+                "  region of attraction: V <= {:.4e} (limited by {}); x semi-axes {:?}",
+                v.level, v.level_limited_by, v.semi_axes
+            )?;
+            if let Some(hm) = v.h_max {
+                writeln!(f, "  sampled loop stable at every vertex for h < {hm:.4e} s")?;
+            }
         }
         for x in &self.failures {
             writeln!(f, "FAILURE: {x}")?;

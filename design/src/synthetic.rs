@@ -81,7 +81,12 @@ pub fn random_model(nx: usize, s: usize, seed: u64) -> TsModel {
             objective: Objective::MinGain,
         },
         published: None,
-        region: None,
+        // A box so that y is bounded (the alpha condition dominates k1 ||y||).
+        region: Some(ts_model::model::Region {
+            x: vec![[-1.0, 1.0]; nx],
+            u: Vec::new(),
+            points: 2,
+        }),
         source: format!("random {nx} {s} {seed}"),
     }
 }

@@ -1,7 +1,7 @@
 //! The linear dominant model (5)/(62) and the transformation T of (9)-(10).
 
 use crate::error::DesignError;
-use crate::linalg::{left_null, rank, row_echelon};
+use crate::linalg::{left_null, orthonormal_rows, rank, row_echelon, sym_sqrt};
 use nalgebra::DMatrix;
 use ts_model::model::Dominant;
 use ts_model::TsModel;
@@ -14,6 +14,8 @@ pub struct Transform {
     /// n_x - n_y: size of the unmeasured part v^11.
     pub n1: usize,
     pub ny: usize,
+    /// `W = (T'T)^(1/2)`, symmetric positive definite (docs/certificate.md, section 4).
+    pub w: DMatrix<f64>,
 }
 
 /// Blocks of `T M T^-1` for the partition (unmeasured v^11, measured v^21) of (12)-(13).
@@ -75,7 +77,9 @@ impl Transform {
                 let col = u.column(k) / svd.singular_values[k];
                 w.row_mut(i).copy_from(&col.transpose());
             }
-            row_echelon(&(w * &l))
+            // Orthonormal rows: ||e_v^11|| is then invariant under orthogonal changes of the
+            // state coordinates (permutations, sign changes), so the verdict is too.
+            orthonormal_rows(&row_echelon(&(w * &l)))
         };
         if n.nrows() != n1 {
             return Err(DesignError::NoTransform(format!(
@@ -88,7 +92,14 @@ impl Transform {
             .clone()
             .try_inverse()
             .ok_or_else(|| DesignError::NoTransform(format!("T = [N; C] is singular: {t}")))?;
-        Ok(Transform { t, t_inv, n1, ny })
+        let w = sym_sqrt(&(t.transpose() * &t));
+        Ok(Transform {
+            t,
+            t_inv,
+            n1,
+            ny,
+            w,
+        })
     }
 
     /// Blocks of `T a T^-1` (12).

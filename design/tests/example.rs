@@ -7,12 +7,25 @@ use common::{max_abs_sin_on_grid, paper_model};
 use nalgebra::DMatrix;
 use ts_design::controller::{self, Block22, ControllerProblem, Mode};
 use ts_design::linalg::{mat, max_real_eig};
+use ts_design::observer::ObserverData;
 use ts_design::{design, observer, BoundsChoice, DesignError, DesignOptions, Transform};
 use ts_model::design_file::{DesignFile, GainSource};
 use ts_model::model::Objective;
 
 fn opts() -> DesignOptions {
     DesignOptions::default()
+}
+
+/// The observer data of `d` with other bounds, lambda and alpha.
+fn odata(d: &ts_design::Design, k: ts_model::model::Bounds, lambda: f64, alpha: f64) -> ObserverData {
+    ObserverData {
+        k3e: k.k3,
+        xi21: k.k1 * d.bounds.y_max.unwrap(),
+        k,
+        lambda,
+        alpha,
+        ..d.observer_data.clone()
+    }
 }
 
 #[test]
@@ -61,8 +74,15 @@ fn observer_47_with_stated_bounds_is_infeasible_for_every_lambda() {
     let why = d.observer.necessary.join(" ");
     assert!(why.contains("A_j^11 + k2 I Hurwitz"), "{why}");
     assert!(!d.passed());
+    // Stated k5 = 1 is below the proved bound 2, and the observer fails at (46) first.
     assert!(
-        d.failures.iter().any(|f| f.contains("(47)")),
+        d.failures[0].starts_with("bound k5"),
+        "{:?}",
+        d.failures
+    );
+    assert_eq!(d.observer.first_failure.as_deref(), Some("(46)"));
+    assert!(
+        d.failures.iter().any(|f| f.contains("observer condition (46)")),
         "{:?}",
         d.failures
     );
@@ -70,18 +90,18 @@ fn observer_47_with_stated_bounds_is_infeasible_for_every_lambda() {
         d.clone().require_passed(),
         Err(DesignError::NotCertified(_))
     ));
-    // The report names both conflicting conditions.
+    // The report names the first condition, in the proof's order, that cannot hold.
     let text = d.to_string();
-    assert!(text.contains("feasible without (46)") && text.contains("feasible without (25)"));
+    assert!(text.contains("(46) is the first condition in the proof's order"), "{text}");
     for lambda in [1e-3, 1.0, 10.0, 1e3] {
-        let o = observer::solve(&d.dominant.blocks, &d.a_s, &m.bounds, lambda, 16.0, 1e-4);
+        let o = observer::solve(&odata(&d, m.bounds, lambda, 16.0));
         assert!(o.status.is_infeasible(), "lambda {lambda}: {:?}", o.status);
         assert!(!o.necessary.is_empty());
     }
     // Just below k2 = -max Re eig(A_j^11) = 1 the analytic obstacle disappears.
     let mut k = m.bounds;
     k.k2 = 0.9;
-    let o = observer::solve(&d.dominant.blocks, &d.a_s, &k, 10.0, 16.0, 1e-4);
+    let o = observer::solve(&odata(&d, k, 10.0, 16.0));
     assert!(o.necessary.iter().all(|n| !n.contains("Hurwitz")));
 }
 
@@ -94,17 +114,22 @@ fn bounds_a_posteriori_match_the_example() {
     let s = max_abs_sin_on_grid();
     let get = |name: &str| b.rows.iter().find(|r| r.name == name).unwrap();
     let c = |name: &str| get(name).computed.unwrap();
+    let sampled = |name: &str| get(name).sampled.unwrap();
+    // Proved bounds at the vertices are the suprema; the grid only sees max |sin| on it.
     assert!(c("k2").abs() < 1e-12);
-    assert!((c("k3") - 0.5 * s).abs() < 1e-9, "k3 = {}", c("k3"));
-    assert!((c("k4") - 0.5 * s).abs() < 1e-9);
-    assert!((c("k5") - 2.0 * s).abs() < 1e-9, "k5 = {}", c("k5"));
+    assert!((c("k3") - 0.5).abs() < 1e-12, "k3 = {}", c("k3"));
+    assert!((c("k4") - 0.5).abs() < 1e-12);
+    assert!((c("k5") - 2.0).abs() < 1e-12, "k5 = {}", c("k5"));
+    assert!((sampled("k3") - 0.5 * s).abs() < 1e-9);
+    assert!((sampled("k5") - 2.0 * s).abs() < 1e-9);
+    assert!(b.rows.iter().all(|r| r.proved), "{:?}", b.rows);
     assert!(
         c("k6") < 1e-9 && c("k7") < 1e-9,
         "psi = 0 for a sector model"
     );
-    assert!((c("k1") - 0.5).abs() < 1e-9);
+    assert!(c("k1") >= 0.5 && c("k1") < 0.5 + 1e-3, "k1 = {}", c("k1"));
     // ||R xi|| / ||x|| = 0.5 |x2| / ||x|| reaches 0.5 on x1 = 0.
-    assert!((c("k8") - 0.5).abs() < 1e-9);
+    assert!(c("k8") >= 0.5 && c("k8") < 0.5 + 1e-3, "k8 = {}", c("k8"));
     // The stated k5 = 1 does not hold; k2 = 1 is far too loose.
     assert!(get("k5").violated && !get("k5").loose);
     assert!(get("k2").loose && !get("k2").violated);
@@ -142,7 +167,7 @@ fn alpha_too_small_is_reported() {
     let k = d.bounds.used;
     // The (22) reading needs alpha > k4 E11 + k5 E21 + k6 + k7 whatever P is.
     let floor = k.k4 * k.ev11 + k.k5 * k.ev21 + k.k6 + k.k7;
-    let o = observer::solve(&d.dominant.blocks, &d.a_s, &k, 10.0, floor * 0.99, 1e-4);
+    let o = observer::solve(&odata(&d, k, 10.0, floor * 0.99));
     assert!(!o.passed);
     assert!(
         o.necessary.iter().any(|n| n.starts_with("alpha")),
@@ -225,6 +250,7 @@ fn published_gains_verify_at_lambda_10_not_at_small_lambda() {
     let problem = |lambda: f64| ControllerProblem {
         rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
         t: DMatrix::identity(2, 2),
+        w: DMatrix::identity(2, 2),
         lambda,
         k8: 1.0,
         delta: 1e-4,
@@ -246,6 +272,7 @@ fn printed_sign_of_block_22_is_infeasible() {
     let p = ControllerProblem {
         rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
         t: DMatrix::identity(2, 2),
+        w: DMatrix::identity(2, 2),
         lambda: 10.0,
         k8: 0.5,
         delta: 1e-4,
@@ -340,7 +367,7 @@ fn design_file_round_trips_and_report_is_complete() {
     assert!(r["readings"].as_array().unwrap().iter().any(|s| s
         .as_str()
         .unwrap()
-        .contains("-lambda H T' - lambda T H + lambda I")));
+        .contains("-lambda (H W + W H) + lambda I")));
     let shown = d.to_string();
     assert!(shown.contains("CERTIFIED") && shown.contains("(55) i=2 l=1"));
 }
@@ -384,6 +411,7 @@ fn recheck_rejects_perturbed_solutions() {
     let p = ControllerProblem {
         rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
         t: d.transform.t.clone(),
+        w: d.transform.w.clone(),
         lambda: 10.0,
         k8: d.bounds.used.k8,
         delta: 1e-4,
@@ -402,14 +430,6 @@ fn recheck_rejects_perturbed_solutions() {
     // Observer: a certificate with P21 halved violates (46).
     let mut cert = d.observer.certificate.clone().unwrap();
     cert.p21 *= 0.5;
-    let oc = observer::recheck_certificate(
-        &d.dominant.blocks,
-        &d.a_s,
-        &d.bounds.used,
-        10.0,
-        16.0,
-        1e-4,
-        &cert,
-    );
+    let oc = observer::recheck_certificate(&d.observer_data, &cert);
     assert!(oc.iter().any(|x| !x.passed), "{oc:?}");
 }

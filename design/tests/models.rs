@@ -159,18 +159,10 @@ fn design_with_nontrivial_t_uses_blocks_of_t_aj_t_inv() {
     m.plant = None;
     m.region = None;
     m.published = None;
-    m.bounds.k2 = 0.5; // stated bounds (no region); k2 < 1 keeps (47) feasible
-                       // The corrected (2,2) block -lambda (H T' + T H) + lambda I is not coordinate-free: in
-                       // these coordinates lambda = 10 is too small, lambda = 100 works.
-    let at = |lambda: f64| DesignOptions {
-        lambda: Some(lambda),
-        ..Default::default()
-    };
-    assert!(matches!(
-        design(&m, &at(10.0)),
-        Err(DesignError::ControllerInfeasible { .. })
-    ));
-    let d = design(&m, &at(100.0)).unwrap();
+    // No region: y is unbounded, so xi (k1 > 0) cannot be dominated by alpha; with k1 = 0 the
+    // constants are the vertex bounds and the design goes through.
+    m.bounds.k1 = 0.0;
+    let d = design(&m, &DesignOptions::default()).unwrap();
     assert!(d.passed(), "{d}");
     assert_ne!(d.transform.t, DMatrix::identity(2, 2));
     // The blocks are coordinate-free here (T S = diag(+-1, 1) up to the N normalisation).
@@ -205,8 +197,15 @@ fn all_states_measured_has_no_unmeasured_block() {
     m.output_names = vec!["y".into(), "y2".into()];
     m.design.a_s = DMatrix::identity(2, 2) * -5.0;
     m.published = None;
-    // T = C is a permutation: -T is not Hurwitz, so the corrected (2,2) block cannot be < 0.
-    match design(&m, &DesignOptions::default()) {
+    // T = C is a permutation: -T is not Hurwitz, so the paper's (2,2) block cannot be < 0;
+    // the sound block with W = (T'T)^1/2 = I does not depend on the order of the outputs.
+    let d = design(&m, &DesignOptions::default()).unwrap();
+    assert!(d.passed(), "{d}");
+    let corrected = DesignOptions {
+        block22: ts_design::Block22::Corrected,
+        ..Default::default()
+    };
+    match design(&m, &corrected) {
         Err(DesignError::ControllerInfeasible { reason, .. }) => {
             assert!(reason.contains("needs -T Hurwitz"), "{reason}")
         }

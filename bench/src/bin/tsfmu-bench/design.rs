@@ -43,13 +43,14 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let problem = ControllerProblem {
         rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
         t: d.transform.t.clone(),
+        w: d.transform.w.clone(),
         lambda: 10.0,
         k8: k.k8,
         delta: 1e-4,
-        block22: Block22::Corrected,
+        block22: Block22::Sound,
     };
     let lmis = || {
-        let o = observer::solve(&d.dominant.blocks, &d.a_s, &k, 10.0, 16.0, 1e-4);
+        let o = observer::solve(&d.observer_data);
         let c = controller::solve(&problem, &Mode::Synthesize(Objective::MinGain));
         assert!(o.passed && c.passed);
     };

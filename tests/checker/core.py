@@ -165,6 +165,7 @@ def _consistency(res, model, cert, g, st, W, alpha, E11, E21, used):
         for l, (kc, ke) in enumerate(zip(ctrl["K"], g["k"])):
             if not _close(kc, ke, 1e-9):
                 res.failures.append(f"gains.k[{l}] differs from the certified controller.K[{l}]")
+    _validity(res, model, cert, st)
     st_b = model.stated
     if abs(E11 - float(st_b["ev11"])) > 1e-12 or abs(E21 - float(st_b["ev21"])) > 1e-12:
         res.notes.append(f"certificate E11, E21 = {E11}, {E21}; model file ev11, ev21 = {st_b['ev11']}, {st_b['ev21']}")
@@ -173,3 +174,37 @@ def _consistency(res, model, cert, g, st, W, alpha, E11, E21, used):
     expect = "asymptotic" if k6 == 0 else "ultimately-bounded"
     if res.failures == [] and gt is not None and gt != expect:
         res.notes.append(f"guarantee {gt!r}, expected {expect!r} (k6 = {k6})")
+
+
+def _validity(res, model, cert, st):
+    """report.certificate.validity against docs/certificate.md section 5 (notes, not the verdict)."""
+    val, obs, ctrl = cert.get("validity"), cert.get("observer"), cert.get("controller")
+    if not val or not obs or not ctrl or model.region_x is None:
+        return
+    n1 = st["n1"]
+    H = _m(ctrl["H"])
+    P21 = _m(obs["P21"])
+    E11, E21 = float(cert["E11"]), float(cert["E21"])
+    lims = [min(lo * lo, hi * hi) / H[k, k] for k, (lo, hi) in enumerate(model.region_x)]
+    lims.append(E21 ** 2 * cond.emin(P21))
+    if n1:
+        lims.append(E11 ** 2 * cond.emin(_m(obs["P11"]).reshape(n1, n1)))
+    cmax = min(lims)
+    level = val.get("level")
+    if level is not None:
+        if float(level) > cmax * (1 + 1e-7):
+            res.notes.append(f"validity.level {level} exceeds the largest level inside the region and the "
+                             f"E bounds, {cmax} (docs/certificate.md section 5)")
+        axes = sorted(np.sqrt(float(level) * np.linalg.eigvalsh(cond.sym(H))))
+        if val.get("semi_axes") is not None and not _close(sorted(val["semi_axes"]), axes, 1e-6):
+            res.notes.append(f"validity.semi_axes {val['semi_axes']} differ from sqrt(c lambda_k(H)) = {axes}")
+    if model.raw.get("plant", {}).get("x0") is not None:
+        ev = np.asarray(cert["T"], dtype=float).reshape(model.nx, model.nx) @ np.asarray(model.raw["plant"]["x0"], dtype=float)
+        e11, e21 = float(np.linalg.norm(ev[:n1])), float(np.linalg.norm(ev[n1:]))
+        for key, mine in (("e0_v11", e11), ("e0_v21", e21)):
+            if key in val and abs(float(val[key]) - mine) > 1e-9 * max(1.0, mine):
+                res.notes.append(f"validity.{key} = {val[key]}, T (x0 - 0) gives {mine}")
+        inside = e11 <= E11 and e21 <= E21
+        flag = val.get("start_in_E", val.get("start_in_e"))
+        if flag is not None and bool(flag) != inside:
+            res.notes.append(f"validity start_in_E = {flag}, checker {inside}")

@@ -43,7 +43,7 @@ pub struct DesignOptions {
     pub lambda: Option<f64>,
     /// Controller objective; default: the model's (`design.objective`).
     pub objective: Option<Objective>,
-    /// Stated or computed bounds; default: computed when the model has a region, else stated.
+    /// Stated or computed bounds; default: computed (where they can be), stated elsewhere.
     pub bounds: Option<BoundsChoice>,
     /// Export the model's published gains instead of the designed ones (they are verified).
     pub use_published_gains: bool,
@@ -169,11 +169,8 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
     let dom = DominantModel::new(model, &tr)?;
     let g = observer::gains(&tr, &dom.blocks, &a_s);
 
-    let choice = opts.bounds.unwrap_or(if model.region.is_some() {
-        BoundsChoice::Computed
-    } else {
-        BoundsChoice::Stated
-    });
+    // Computed where they can be (k2..k5 always: vertices), stated elsewhere.
+    let choice = opts.bounds.unwrap_or(BoundsChoice::Computed);
     let computed = bounds::compute(model, &tr, &dom)?;
     let bounds = bounds::compare(&model.bounds, &computed, choice);
     let k = bounds.used;
@@ -395,6 +392,7 @@ fn observer_data(
     let k = bounds.used;
     let cr = linalg::norm2(&(&model.c * &model.r));
     let xi21 = match opts.reading {
+        Reading::Sound if k.k1 == 0.0 || cr == 0.0 => 0.0,
         Reading::Sound => cr * k.k1 * bounds.y_max.unwrap_or(f64::INFINITY),
         Reading::Paper => 0.0,
     };

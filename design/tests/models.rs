@@ -162,7 +162,17 @@ fn design_with_nontrivial_t_uses_blocks_of_t_aj_t_inv() {
     // No region: y is unbounded, so xi (k1 > 0) cannot be dominated by alpha; with k1 = 0 the
     // constants are the vertex bounds and the design goes through.
     m.bounds.k1 = 0.0;
-    let d = design(&m, &DesignOptions::default()).unwrap();
+    // Norm-bound conditions are invariant under orthogonal changes of coordinates only: in
+    // these (S is not orthogonal) lambda = 10 is too small, lambda = 100 works.
+    let at = |lambda: f64| DesignOptions {
+        lambda: Some(lambda),
+        ..Default::default()
+    };
+    assert!(matches!(
+        design(&m, &at(10.0)),
+        Err(DesignError::ControllerInfeasible { .. })
+    ));
+    let d = design(&m, &at(100.0)).unwrap();
     assert!(d.passed(), "{d}");
     assert_ne!(d.transform.t, DMatrix::identity(2, 2));
     // The blocks are coordinate-free here (T S = diag(+-1, 1) up to the N normalisation).

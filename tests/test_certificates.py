@@ -239,3 +239,42 @@ def test_checker_necessary_conditions_of_the_refused_models():
     v = own_values(m, make_T(m.C, m.R))
     c0 = v["k4"] * 1.5 + v["k5"] * 3.0 + v["k7"] + v["CR_norm"] * v["k1"] * v["y_max"]
     assert c0 == pytest.approx(16.75) and c0 > m.alpha
+
+
+def test_checker_interval_bounds_prove_and_refute(tmp_path):
+    """paper_psi (psi = (0.1 sin x1, 0)): the checker's own certificate, whose k6 its interval
+    branch and bound proved, passes; the same certificate with k6 set to a sampled maximum
+    below the supremum 0.1 (attained at x1 = pi/2) is refuted at a point, naming k6."""
+    model = CASES["paper_psi"][0]
+    src = tmp_path / "psi.json"
+    make_design(model, src)
+    r = check(model, src)
+    assert r.passed, str(r)
+    k6 = {b.name: b for b in r.bounds}["k6"]
+    assert "interval" in k6.method and k6.value == pytest.approx(0.1, rel=1e-6)
+
+    def low(d):
+        d["report"]["certificate"]["bounds"]["k6"]["value"] = 0.09995
+    r = check(model, _tampered(src, tmp_path, low, "k6"))
+    assert not r.passed and "bound k6" in r.names() and "refuted" in r.names(), r.names()
+
+
+def test_interval_arithmetic_encloses():
+    """Random containment test of the checker's interval operations and functions."""
+    import math
+    from fractions import Fraction as Fr
+    from checker.interval import I, isin, icos, _mono
+    import mpmath
+    rng = np.random.default_rng(3)
+    tanh = _mono(mpmath.tanh)
+    for _ in range(3000):
+        a, b, c = sorted(rng.uniform(-5, 5, 2)), sorted(rng.uniform(-5, 5, 2)), rng.uniform(0, 1)
+        x, y = I(*a), I(*b)
+        px, py = a[0] + c * (a[1] - a[0]), b[0] + c * (b[1] - b[0])
+        for iv, val in ((x + y, Fr(px) + Fr(py)), (x - y, Fr(px) - Fr(py)), (x * y, Fr(px) * Fr(py))):
+            assert Fr(iv.lo) <= val <= Fr(iv.hi)
+        for f, g in ((isin, math.sin), (icos, math.cos), (tanh, math.tanh)):
+            iv = f(x)
+            assert iv.lo <= g(px) <= iv.hi
+    assert isin(I(-2.0, 2.0)).hi == 1.0 and isin(I(-2.0, 2.0)).lo == -1.0
+    assert (I(0.5) + I(0.5)).lo == 1.0  # exact results are not widened

@@ -26,6 +26,7 @@ CASES = {
     "four_state_sound": (MODELS / "four_state_sound.toml", None),
     "paper_alpha_near": (MODELS / "paper_alpha_near.toml", None),
     "paper_psi": (MODELS / "paper_psi.toml", None),
+    "linear_one_rule": (MODELS / "linear_one_rule.toml", None),
     "paper_wide_alpha": (MODELS / "paper_wide_alpha.toml", ["alpha"]),
     "four_state_paper_only": (MODELS / "four_state_paper_only.toml", ["(46)"]),
     "paper_k2_unstable": (MODELS / "paper_k2_unstable.toml", ["(25)", "(46)"]),

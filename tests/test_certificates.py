@@ -279,3 +279,15 @@ def test_interval_arithmetic_encloses():
             assert iv.lo <= g(px) <= iv.hi
     assert isin(I(-2.0, 2.0)).hi == 1.0 and isin(I(-2.0, 2.0)).lo == -1.0
     assert (I(0.5) + I(0.5)).lo == 1.0  # exact results are not widened
+
+
+def test_published_gains_certificate_checked(designs):
+    """--use-published-gains exports G1 = [1.5; 11.5] (not (32)'s [1.5; 11]): the checker derives
+    A_s = 6 - 11.5 = -5.5 from the exported G1 and agrees with design.json."""
+    res, out = designs("paper", "--use-published-gains")
+    assert res.returncode == 0, res.stderr
+    d = _has_certificate(out)
+    assert d["gains"]["source"] == "published"
+    r = check(CASES["paper"][0], out)
+    assert r.passed == d["report"]["passed"] and r.passed, str(r)
+    assert not any("A_s" in n for n in r.notes), r.notes

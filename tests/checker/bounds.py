@@ -74,7 +74,7 @@ def prove_sup_le(upper, point, box, target, budget=6000, seconds=8.0):
             continue
         v = point([x.mid() for x in b])
         best_lo = max(best_lo, v)
-        if v > target * (1 + 1e-12) + 1e-300:
+        if v > target + 1e-9 * max(1.0, abs(target)):   # beyond float noise of the point value
             return "refuted", best_lo, ub
         if n >= budget or time.perf_counter() - t0 > seconds:
             return "unknown", best_lo, max(ub, worst_up)

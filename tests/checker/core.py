@@ -172,6 +172,13 @@ def _consistency(res, model, cert, g, st, W, alpha, E11, E21, used):
     k6 = used["k6"]
     gt = cert.get("guarantee")
     expect = "asymptotic" if k6 == 0 else "ultimately-bounded"
+    ub = cert.get("ultimate_bound")
+    obs = cert.get("observer")
+    if k6 > 0 and ub is not None and obs:
+        pe = max(float(obs["p11"]), cond.nrm(_m(obs["P11"])) if st["n1"] else 0.0)
+        rho = 2 * k6 * pe / float(cert["lambda"])
+        if float(ub) < rho * (1 - 1e-9):
+            res.notes.append(f"ultimate_bound {ub} < 2 k6 p11 / lambda = {rho}")
     if res.failures == [] and gt is not None and gt != expect:
         res.notes.append(f"guarantee {gt!r}, expected {expect!r} (k6 = {k6})")
 

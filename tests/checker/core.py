@@ -132,6 +132,10 @@ def check(model_toml_path, design_json_path, check_bounds=True):
     # consistency of the certificate's own fields with what the checker computed (notes, and
     # failures where the exported controller would differ from the certified one)
     _consistency(res, model, cert, g, st, W, alpha, E11, E21, used)
+    k6b = {b.name: b for b in res.bounds}.get("k6")
+    if k6b is not None and k6b.value == 0.0 and "symbolic" in k6b.method and used["k6"] > 0:
+        res.notes.append(f"psi == 0 exactly (symbolic) but the certificate uses k6 = {used['k6']:.3g} > 0: "
+                         f"its guarantee is {cert.get('guarantee')!r} where k6 = 0 gives 'asymptotic'")
     res.passed = not res.failures
     return res
 

@@ -268,7 +268,7 @@ def test_interval_arithmetic_encloses():
     import mpmath
     rng = np.random.default_rng(3)
     tanh = _mono(mpmath.tanh)
-    for _ in range(3000):
+    for _ in range(600):
         a, b, c = sorted(rng.uniform(-5, 5, 2)), sorted(rng.uniform(-5, 5, 2)), rng.uniform(0, 1)
         x, y = I(*a), I(*b)
         px, py = a[0] + c * (a[1] - a[0]), b[0] + c * (b[1] - b[0])

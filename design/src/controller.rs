@@ -53,6 +53,9 @@ pub enum Mode {
     Synthesize(Objective),
     /// Find H, mu certifying these K_l (S_l = K_l H).
     Verify(Vec<DMatrix<f64>>),
+    /// Find H <= h_bound I, mu certifying these K_l with the largest margin d (every (55)
+    /// <= -d I): the margin that means something for given gains (docs/certificate.md).
+    VerifyMaxMargin(Vec<DMatrix<f64>>, f64),
 }
 
 /// Outcome of (55)-(58).
@@ -253,11 +256,17 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
             (0..ns).map(|_| sdp.matrix(nu, n)).collect::<Vec<_>>(),
             Some(*o),
         ),
-        Mode::Verify(k) => (k.iter().map(|kl| h.lmul(kl)).collect(), None),
+        Mode::Verify(k) | Mode::VerifyMaxMargin(k, _) => {
+            (k.iter().map(|kl| h.lmul(kl)).collect(), None)
+        }
+    };
+    let verify_margin = match mode {
+        Mode::VerifyMaxMargin(_, hb) => Some(*hb),
+        _ => None,
     };
     let delta = p.delta;
-    let margin = match objective {
-        Some(Objective::MaxMargin) => Some(sdp.scalar()),
+    let margin = match (objective, verify_margin) {
+        (Some(Objective::MaxMargin), _) | (_, Some(_)) => Some(sdp.scalar()),
         _ => None,
     };
     let big = 3 * n;
@@ -317,13 +326,31 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
         Some(Objective::Feasibility) => {
             notes.push("objective feasibility: no objective, margin delta".into())
         }
-        None => notes.push("verify: S_l = K_l H, find H > 0, mu > 0 with margin delta".into()),
+        None => match verify_margin {
+            Some(hb) => {
+                let d = margin.as_ref().expect("margin variable");
+                sdp.nsd(
+                    "verify-margin H <= h I",
+                    h.sub(&Affine::scaled_identity(n, hb)),
+                );
+                sdp.nsd(
+                    "verify-margin d <= 1e3",
+                    d.sub(&Affine::constant(DMatrix::from_element(1, 1, 1e3))),
+                );
+                sdp.minimize(&d.scale(-1.0));
+                notes.push(format!(
+                    "verify max-margin: S_l = K_l H, maximise d with every (55) <= -d I, H <= {hb:.4e} I"
+                ));
+            }
+            None => notes.push("verify: S_l = K_l H, find H > 0, mu > 0 with margin delta".into()),
+        },
     }
     let sol = sdp.solve();
     let mut res = ControllerResult {
         mode: match mode {
             Mode::Synthesize(o) => format!("synthesize {}", objective_name(*o)),
             Mode::Verify(_) => "verify".into(),
+            Mode::VerifyMaxMargin(..) => "verify max-margin".into(),
         },
         objective,
         lambda: p.lambda,
@@ -349,7 +376,7 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
     let hv = sol.value(&h);
     let muv = sol.scalar(&mu);
     let k: Vec<DMatrix<f64>> = match mode {
-        Mode::Verify(k) => k.clone(),
+        Mode::Verify(k) | Mode::VerifyMaxMargin(k, _) => k.clone(),
         Mode::Synthesize(_) => {
             let Some(h_inv) = hv.clone().try_inverse() else {
                 res.notes.push("the returned H is singular".into());

@@ -93,6 +93,8 @@ pub struct Design {
     pub observer_data: observer::ObserverData,
     /// The certificate of the exported gains (docs/certificate.md).
     pub certificate: certificate::Certificate,
+    /// The certificate's H, mu come from a max-margin verification of the exported K.
+    pub margin_verified: bool,
     /// Every failed condition; empty iff the exported gains are certified.
     pub failures: Vec<String>,
 }
@@ -326,6 +328,20 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
     } else {
         &ctrl
     };
+    // The certificate's H, mu: the largest margin for the exported K (an objective's own
+    // normalisation, e.g. min-gain's, leaves a margin of about delta). Falls back to the design's.
+    let margin_verification = match &exported_ctrl.h {
+        Some(h) if exported_ctrl.passed => {
+            let hb = linalg::norm2(h).max(1.0);
+            let v = controller::solve(
+                &problem,
+                &controller::Mode::VerifyMaxMargin(exported_ctrl.k.clone(), hb),
+            );
+            v.passed.then_some(v)
+        }
+        _ => None,
+    };
+    let exported_ctrl = margin_verification.as_ref().unwrap_or(exported_ctrl);
     let certificate = certificate::Certificate::new(
         model,
         &tr,
@@ -357,8 +373,10 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         verification,
         observer_data,
         certificate,
+        margin_verified: false,
         failures,
     };
+    d.margin_verified = d.certificate.margin.is_some() && margin_verification.is_some();
     d.file.report = report::json(&d);
     Ok(d)
 }

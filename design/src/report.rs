@@ -9,8 +9,7 @@ use nalgebra::DMatrix;
 use serde_json::{json, Value};
 use std::fmt;
 
-/// The readings of the sound certificate (docs/certificate.md; docs/readings.md lists the
-/// paper's typos).
+/// The readings of the sound certificate (derived in docs/certificate.md).
 pub const READINGS: &[&str] = &[
     "(32): G1 = T^-1 [A_j^12; A_j^22 - A_s], G2 = T^-1 [0; I]; exported G1 checked through A_s = A_j^22 - (T G1)^21, D12 = A_j^12 - (T G1)^11 (k3e = k3 + ||D12||)",
     "(10): T = [N; C] with N R = 0 and orthonormal rows of N",

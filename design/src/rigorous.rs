@@ -18,7 +18,7 @@
 //! above is convex in u, so u runs over the vertices of U only.
 
 use crate::error::DesignError;
-use crate::interval::{norm_down, norm_up, spectral_up, Dual, IScalar, Interval};
+use crate::interval::{norm_down, norm_up, spectral_up, Dual, IScalar, Interval, Jet2};
 use nalgebra::DMatrix;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -82,12 +82,16 @@ pub fn rigorous_with(
     let setup = Setup::new(model, t, n1)?;
     let d = setup.nx + setup.nu;
     match d {
-        0..=4 => run::<4>(&setup, opts),
-        5..=8 => run::<8>(&setup, opts),
-        9..=12 => run::<12>(&setup, opts),
-        13..=16 => run::<16>(&setup, opts),
-        17..=24 => run::<24>(&setup, opts),
-        25..=32 => run::<32>(&setup, opts),
+        // Second order (Hessians) up to 8 variables, first order beyond.
+        0..=2 => run::<2, Jet2<2>>(&setup, opts),
+        3 => run::<3, Jet2<3>>(&setup, opts),
+        4 => run::<4, Jet2<4>>(&setup, opts),
+        5..=6 => run::<6, Jet2<6>>(&setup, opts),
+        7..=8 => run::<8, Jet2<8>>(&setup, opts),
+        9..=12 => run::<12, Dual<12>>(&setup, opts),
+        13..=16 => run::<16, Dual<16>>(&setup, opts),
+        17..=24 => run::<24, Dual<24>>(&setup, opts),
+        25..=32 => run::<32, Dual<32>>(&setup, opts),
         _ => Err(DesignError::Bounds(format!(
             "rigorous bounds support n_x + n_u <= 32, the model has {d}"
         ))),
@@ -553,57 +557,136 @@ fn fin(v: f64) -> f64 {
     }
 }
 
-struct Assess<'s, 'a, const N: usize> {
+/// What a box evaluation provides: value, gradient and (second order) Hessian enclosures.
+trait BoxScalar: IScalar {
+    fn var(v: Interval, k: usize) -> Self;
+    fn grad(&self, k: usize) -> Interval;
+    fn hess(&self, i: usize, j: usize) -> Option<Interval>;
+}
+
+impl<const N: usize> BoxScalar for Dual<N> {
+    fn var(v: Interval, k: usize) -> Self {
+        Dual::var(v, k)
+    }
+    fn grad(&self, k: usize) -> Interval {
+        self.g[k]
+    }
+    fn hess(&self, _: usize, _: usize) -> Option<Interval> {
+        None
+    }
+}
+
+impl<const N: usize> BoxScalar for Jet2<N> {
+    fn var(v: Interval, k: usize) -> Self {
+        Jet2::var(v, k)
+    }
+    fn grad(&self, k: usize) -> Interval {
+        self.g[k]
+    }
+    fn hess(&self, i: usize, j: usize) -> Option<Interval> {
+        Some(Jet2::hess(self, i, j))
+    }
+}
+
+struct Assess<'s, 'a, const N: usize, B> {
     st: &'s Setup<'a>,
-    pw: Work<Interval>,
-    dw: Work<Dual<N>>,
-    pvars: Vec<Interval>,
-    dvars: Vec<Dual<N>>,
+    /// At the centre: value and J(c) (a point evaluation with gradients).
+    pw: Work<Dual<N>>,
+    /// Over the box.
+    dw: Work<B>,
+    pvars: Vec<Dual<N>>,
+    dvars: Vec<B>,
     r: Vec<f64>,
-    /// Magnitude scratch (rows x cols).
+    /// Magnitude scratch.
     mag: Vec<f64>,
+    /// Refined Jacobians (rows x d) of psi, g, R xi, xi.
+    jpsi: Vec<Interval>,
+    jg: Vec<Interval>,
+    jrxi: Vec<Interval>,
+    jxi: Vec<Interval>,
     /// C_S^-1 (|S| x n_y) and the states S that C reads, for k1.
     cinv: Option<(Vec<usize>, Vec<Interval>)>,
     jy: Vec<Interval>,
 }
 
-impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
+impl<'s, 'a, const N: usize, B: BoxScalar> Assess<'s, 'a, N, B> {
     fn new(st: &'s Setup<'a>, cinv: Option<(Vec<usize>, Vec<Interval>)>) -> Self {
         let d = st.nx + st.nu;
+        let cap = st.nx.max(st.nxi) * d;
         Assess {
             st,
             pw: Work::new(st),
             dw: Work::new(st),
-            pvars: vec![Interval::ZERO; d],
-            dvars: vec![Dual::constant(0.0); d],
+            pvars: vec![Dual::constant(0.0); d],
+            dvars: vec![B::constant(0.0); d],
             r: vec![0.0; d],
-            mag: Vec::with_capacity(st.nx * d),
+            mag: Vec::with_capacity(cap),
+            jpsi: Vec::with_capacity(cap),
+            jg: Vec::with_capacity(cap),
+            jrxi: Vec::with_capacity(cap),
+            jxi: Vec::with_capacity(cap),
             cinv,
             jy: Vec::with_capacity(st.nxi * st.ny),
         }
     }
 
-    /// Dual evaluation over the box [lo, hi] (gradients w.r.t. all n_x + n_u variables).
+    /// Evaluation over the box [lo, hi] (derivatives w.r.t. all n_x + n_u variables).
     fn dual(&mut self, lo: &[f64], hi: &[f64]) {
         for k in 0..lo.len() {
-            self.dvars[k] = Dual::var(Interval::new(lo[k], hi[k]), k);
+            self.dvars[k] = B::var(Interval::new(lo[k], hi[k]), k);
         }
         self.dw.evaluate(self.st, &self.dvars);
     }
 
-    /// Interval evaluation at a point.
+    /// Evaluation at a point, with gradients.
     fn point(&mut self, p: &[f64]) {
         for k in 0..p.len() {
-            self.pvars[k] = Interval::point(p[k]);
+            self.pvars[k] = Dual::var(Interval::point(p[k]), k);
         }
         self.pw.evaluate(self.st, &self.pvars);
     }
 
-    /// Centered form of row vector q (point value qc, gradient rows J) with radii r, intersected
-    /// with the natural enclosure; returns magnitudes into `out`.
+    /// J(B), intersected with J(c) + H(B) (B - c) when the Hessian is known (mean value on
+    /// the gradient), rows x d into `out`.
+    fn refine_jac(qc: &[Dual<N>], qb: &[B], r: &[f64], out: &mut Vec<Interval>) {
+        out.clear();
+        let d = r.len();
+        for (pc, pb) in qc.iter().zip(qb) {
+            for j in 0..d {
+                let natural = pb.grad(j);
+                let mut second = pc.g[j];
+                let mut ok = true;
+                for (i, ri) in r.iter().enumerate() {
+                    if *ri > 0.0 {
+                        match pb.hess(j, i) {
+                            Some(h) => {
+                                let m = h.mag();
+                                second = second.add(&Interval::new(-m, m).scale(*ri));
+                            }
+                            None => {
+                                ok = false;
+                                break;
+                            }
+                        }
+                    }
+                }
+                out.push(if ok {
+                    natural.intersect(&second)
+                } else {
+                    natural
+                });
+            }
+        }
+    }
+
+    /// Enclosures of the rows of T q (or q) on the box: the natural one, the centered form
+    /// q(c) + J(B) (B - c), and with the Hessian the second-order form q(c) + J(c) (B - c) +
+    /// (B - c)' H(B) (B - c) / 2, intersected; their magnitudes into `out`.
+    #[allow(clippy::too_many_arguments)]
     fn centered(
-        qc: &[Interval],
-        qb: &[Dual<N>],
+        qc: &[Dual<N>],
+        qb: &[B],
+        jac: &[Interval],
         t: Option<&DMatrix<f64>>,
         r: &[f64],
         rows: std::ops::Range<usize>,
@@ -612,51 +695,89 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
         out.clear();
         let n = qc.len();
         let d = r.len();
+        let second_order = qb.first().is_some_and(|q| q.hess(0, 0).is_some());
         for k in rows {
-            // Row k of T q (or q itself): value at c, gradient over B, natural value over B.
-            let (mut vc, mut vb) = (Interval::ZERO, Interval::ZERO);
-            let mut g = [Interval::ZERO; N];
-            for j in 0..n {
-                let tk = match t {
-                    Some(t) => t[(k, j)],
-                    None => {
-                        if j == k {
-                            1.0
-                        } else {
-                            0.0
-                        }
+            let tk = |j: usize| match t {
+                Some(t) => t[(k, j)],
+                None => {
+                    if j == k {
+                        1.0
+                    } else {
+                        0.0
                     }
-                };
-                if tk == 0.0 {
+                }
+            };
+            let (mut vc, mut vb) = (Interval::ZERO, Interval::ZERO);
+            let mut first = Interval::ZERO;
+            let mut lin = Interval::ZERO;
+            for j in 0..n {
+                let c = tk(j);
+                if c == 0.0 {
                     continue;
                 }
-                vc = vc.add(&qc[j].scale(tk));
-                vb = vb.add(&qb[j].v.scale(tk));
-                for (gi, qg) in g.iter_mut().zip(&qb[j].g).take(d) {
-                    *gi = gi.add(&qg.scale(tk));
-                }
+                vc = vc.add(&qc[j].v.scale(c));
+                vb = vb.add(&qb[j].value().scale(c));
             }
-            let mut spread = Interval::ZERO;
-            for (gi, ri) in g.iter().zip(r) {
-                if *ri > 0.0 {
-                    let m = gi.mag();
-                    spread = spread.add(&Interval::new(-m, m).scale(*ri));
+            for i in 0..d {
+                if r[i] == 0.0 {
+                    continue;
                 }
+                let (mut gb, mut gc) = (Interval::ZERO, Interval::ZERO);
+                for j in 0..n {
+                    let c = tk(j);
+                    if c != 0.0 {
+                        gb = gb.add(&jac[j * d + i].scale(c));
+                        gc = gc.add(&qc[j].g[i].scale(c));
+                    }
+                }
+                let ri = Interval::new(-r[i], r[i]);
+                first = first.add(&ri.mul(&Interval::point(gb.mag())));
+                lin = lin.add(&ri.mul(&Interval::point(gc.mag())));
             }
-            let enc = vc.add(&spread).intersect(&vb);
+            let mut enc = vc.add(&first).intersect(&vb);
+            if second_order {
+                let mut quad = Interval::ZERO;
+                for i in 0..d {
+                    if r[i] == 0.0 {
+                        continue;
+                    }
+                    for l in i..d {
+                        if r[l] == 0.0 {
+                            continue;
+                        }
+                        let mut h = Interval::ZERO;
+                        for j in 0..n {
+                            let c = tk(j);
+                            if c != 0.0 {
+                                h = h.add(&qb[j].hess(i, l).unwrap_or(Interval::ENTIRE).scale(c));
+                            }
+                        }
+                        // d_i^2 in [0, r_i^2]; 2 d_i d_l in [-2 r_i r_l, 2 r_i r_l].
+                        let span = if i == l {
+                            Interval::new(0.0, crate::interval::mul_bounds(r[i], r[i]).1)
+                        } else {
+                            let m = crate::interval::mul_bounds(r[i], r[l]).1;
+                            Interval::new(-m, m).scale(2.0)
+                        };
+                        quad = quad.add(&h.mul(&span));
+                    }
+                }
+                let so = vc.add(&lin).add(&quad.scale(0.5));
+                enc = enc.intersect(&so);
+            }
             out.push(enc.mag());
         }
     }
 
-    /// ||J|| over x columns of the rows q (as Dual gradients), optionally pre-multiplied by R.
-    fn jac_norm(q: &[Dual<N>], nx: usize, mag: &mut Vec<f64>) -> f64 {
+    /// Upper bound of ||J[:, 0..nx]|| for a refined Jacobian (rows x d).
+    fn jac_norm(jac: &[Interval], rows: usize, d: usize, nx: usize, mag: &mut Vec<f64>) -> f64 {
         mag.clear();
-        for row in q {
+        for k in 0..rows {
             for j in 0..nx {
-                mag.push(row.g[j].mag());
+                mag.push(jac[k * d + j].mag());
             }
         }
-        fin(spectral_up(mag, q.len(), nx))
+        fin(spectral_up(mag, rows, nx))
     }
 
     fn assess(&mut self, lo: &[f64], hi: &[f64]) -> Leaf {
@@ -676,18 +797,23 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
         }
         self.point(&c[..d]);
         self.dual(lo, hi);
+        Self::refine_jac(&self.pw.psi, &self.dw.psi, &self.r, &mut self.jpsi);
+        Self::refine_jac(&self.pw.g, &self.dw.g, &self.r, &mut self.jg);
+        Self::refine_jac(&self.pw.rxi, &self.dw.rxi, &self.r, &mut self.jrxi);
+        Self::refine_jac(&self.pw.xi, &self.dw.xi, &self.r, &mut self.jxi);
         let mut leaf = Leaf::default();
 
         // k6, k7: T psi (22).
         let mut m = std::mem::take(&mut self.mag);
-        Self::centered(&self.pw.psi, &self.dw.psi, Some(&st.t), &self.r, 0..st.n1, &mut m);
+        let (pc, pb, t, r) = (&self.pw.psi, &self.dw.psi, Some(&st.t), &self.r);
+        Self::centered(pc, pb, &self.jpsi, t, r, 0..st.n1, &mut m);
         leaf.k6 = fin(norm_up(m.iter().copied()));
-        Self::centered(&self.pw.psi, &self.dw.psi, Some(&st.t), &self.r, st.n1..nx, &mut m);
+        Self::centered(pc, pb, &self.jpsi, t, r, st.n1..nx, &mut m);
         leaf.k7 = fin(norm_up(m.iter().copied()));
-        let tpsi_mid = |rows: std::ops::Range<usize>, pw: &Work<Interval>| {
+        let tpsi_mid = |rows: std::ops::Range<usize>, pw: &Work<Dual<N>>| {
             norm_down(rows.map(|k| {
                 (0..nx)
-                    .map(|j| st.t[(k, j)] * pw.psi[j].mid())
+                    .map(|j| st.t[(k, j)] * pw.psi[j].v.mid())
                     .sum::<f64>()
             }))
         };
@@ -697,16 +823,14 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
         // k8 (50).
         let contains0 = (0..nx).all(|k| lo[k] <= 0.0 && 0.0 <= hi[k]);
         let xmin = norm_down((0..nx).map(|k| Interval::new(lo[k], hi[k]).mig()));
-        let lg = Self::jac_norm(&self.dw.g, nx, &mut m);
-        let lpsi = Self::jac_norm(&self.dw.psi, nx, &mut m);
-        leaf.a8 = Self::jac_norm(&self.dw.rxi, nx, &mut m);
+        let lg = Self::jac_norm(&self.jg, nx, d, nx, &mut m);
+        let lpsi = Self::jac_norm(&self.jpsi, nx, d, nx, &mut m);
+        leaf.a8 = Self::jac_norm(&self.jrxi, nx, d, nx, &mut m);
         leaf.g8 = lg;
         let ratio = |mags: &[f64]| {
             if xmin > 0.0 {
                 let n = norm_up(mags.iter().copied());
-                fin(crate::interval::Interval::point(n)
-                    .div(&Interval::point(xmin))
-                    .hi)
+                fin(Interval::point(n).div(&Interval::point(xmin)).hi)
             } else {
                 f64::INFINITY
             }
@@ -715,25 +839,25 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
             leaf.m8 = lg;
             leaf.p8 = lpsi;
         } else {
-            Self::centered(&self.pw.g, &self.dw.g, None, &self.r, 0..nx, &mut m);
+            Self::centered(&self.pw.g, &self.dw.g, &self.jg, None, r, 0..nx, &mut m);
             leaf.m8 = ratio(&m);
-            Self::centered(&self.pw.psi, &self.dw.psi, None, &self.r, 0..nx, &mut m);
+            Self::centered(&self.pw.psi, &self.dw.psi, &self.jpsi, None, r, 0..nx, &mut m);
             leaf.p8 = ratio(&m);
         }
         let cx = (0..nx).map(|k| c[k] * c[k]).sum::<f64>().sqrt();
         if cx > 0.0 {
-            leaf.lb8 = (0..nx).map(|k| self.pw.g[k].mid().powi(2)).sum::<f64>().sqrt() / cx;
+            leaf.lb8 = (0..nx).map(|k| self.pw.g[k].v.mid().powi(2)).sum::<f64>().sqrt() / cx;
         }
 
         // k1: J_y xi = J_S xi C_S^-1.
         if let Some((sel, cinv)) = &self.cinv {
             let ny = st.ny;
             self.jy.clear();
-            for q in &self.dw.xi {
+            for q in 0..st.nxi {
                 for col in 0..ny {
                     let mut acc = Interval::ZERO;
                     for (a, &k) in sel.iter().enumerate() {
-                        acc = acc.add(&q.g[k].mul(&cinv[a * ny + col]));
+                        acc = acc.add(&self.jxi[q * d + k].mul(&cinv[a * ny + col]));
                     }
                     self.jy.push(acc);
                 }
@@ -750,7 +874,7 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
                     .pw
                     .xi
                     .iter()
-                    .map(|v| v.mid().powi(2))
+                    .map(|v| v.v.mid().powi(2))
                     .sum::<f64>()
                     .sqrt()
                     / y;
@@ -761,8 +885,9 @@ impl<'s, 'a, const N: usize> Assess<'s, 'a, N> {
         let mut best = (f64::NEG_INFINITY, 0usize);
         for k in 0..d {
             if hi[k] > lo[k] {
-                let col: f64 = self.dw.g.iter().map(|q| fin(q.g[k].mag())).sum::<f64>()
-                    + self.dw.psi.iter().map(|q| fin(q.g[k].mag())).sum::<f64>();
+                let col: f64 = (0..nx)
+                    .map(|q| fin(self.jg[q * d + k].mag()) + fin(self.jpsi[q * d + k].mag()))
+                    .sum();
                 let score = self.r[k] * (1.0 + col.min(1e300));
                 if score > best.0 {
                     best = (score, k);
@@ -798,8 +923,8 @@ fn pick<S: Copy>(w: &Work<S>, which: Which) -> &[S] {
 /// Proves q(x0, u) = 0 for all u in U, x0 in the box [x_lo, x_hi] given that q does not depend
 /// on the coordinates where x_lo < x_hi: q(x*, u*) == [0, 0] at one point and J_u q == [0, 0]
 /// on the box (mean value in u), or, when q is affine in u, q == [0, 0] at U's vertices.
-fn vanishes<const N: usize>(
-    a: &mut Assess<N>,
+fn vanishes<const N: usize, B: BoxScalar>(
+    a: &mut Assess<N, B>,
     which: Which,
     x_lo: &[f64],
     x_hi: &[f64],
@@ -817,11 +942,11 @@ fn vanishes<const N: usize>(
         .map(|(l, h)| (l + 0.5 * (h - l)).clamp(*l, *h))
         .collect();
     a.point(&mid);
-    let at_point = pick(&a.pw, which).iter().all(|v| v.is_zero());
+    let at_point = pick(&a.pw, which).iter().all(|v| v.v.is_zero());
     a.dual(&lo, &hi);
     let ju_zero = pick(&a.dw, which)
         .iter()
-        .all(|q| (nx..nx + nu).all(|k| q.g[k].is_zero()));
+        .all(|q| (nx..nx + nu).all(|k| q.grad(k).is_zero()));
     if at_point && ju_zero {
         return true;
     }
@@ -830,7 +955,7 @@ fn vanishes<const N: usize>(
             let mut p = mid[..nx].to_vec();
             p.extend(uv);
             a.point(&p);
-            pick(&a.pw, which).iter().all(|v| v.is_zero())
+            pick(&a.pw, which).iter().all(|v| v.v.is_zero())
         });
     }
     false
@@ -933,7 +1058,7 @@ fn y_max(st: &Setup) -> f64 {
     }
 }
 
-fn run<const N: usize>(st: &Setup, opts: &Options) -> Result<Rigorous, DesignError> {
+fn run<const N: usize, B: BoxScalar>(st: &Setup, opts: &Options) -> Result<Rigorous, DesignError> {
     let (nx, nu) = (st.nx, st.nu);
     let d = nx + nu;
     let affine = affine_in_u(st);
@@ -947,7 +1072,7 @@ fn run<const N: usize>(st: &Setup, opts: &Options) -> Result<Rigorous, DesignErr
         None
     };
     let cinv = c_inverse(st);
-    let mut a = Assess::<N>::new(st, cinv.clone().ok());
+    let mut a = Assess::<N, B>::new(st, cinv.clone().ok());
     let mut boxes = 0usize;
 
     // Preconditions of the mean-value arguments.
@@ -988,7 +1113,7 @@ fn run<const N: usize>(st: &Setup, opts: &Options) -> Result<Rigorous, DesignErr
         a.dual(&lo, &hi);
         boxes += 1;
         let unread = (0..nx).filter(|k| !sel.contains(k)).collect::<Vec<_>>();
-        if !a.dw.xi.iter().all(|q| unread.iter().all(|&k| q.g[k].is_zero())) {
+        if !a.dw.xi.iter().all(|q| unread.iter().all(|&k| q.grad(k).is_zero())) {
             k1_why = Some("not provable: xi depends on states C does not read".into());
         } else if !sel.iter().all(|&k| st.xbox[k][0] <= 0.0 && 0.0 <= st.xbox[k][1]) {
             k1_why = Some("not provable: the region does not contain y = 0".into());

@@ -36,3 +36,22 @@ fn three_state_example() {
     let (r, _, _, _) = run(&three_state());
     assert!(r.k8.value >= 0.3, "{:?}", r.k8);
 }
+
+#[test]
+#[ignore]
+fn budget_sweep() {
+    for m in [TsModel::paper(), three_state()] {
+        let tr = Transform::new(&m.c, &m.r).unwrap();
+        let n1 = m.nx() - m.ny();
+        for budget in [500, 2000, 8000, 32000] {
+            let o = Options { budget, ..Options::default() };
+            let t0 = Instant::now();
+            let r = rigorous_with(&m, &tr.t, n1, &o).unwrap();
+            eprintln!(
+                "{} budget {budget}: k1 {:.6} k6 {:.3e} k7 {:.3e} k8 {:.6} boxes {} {:.1} ms",
+                m.name, r.k1.value, r.k6.value, r.k7.value, r.k8.value, r.boxes,
+                t0.elapsed().as_secs_f64() * 1e3
+            );
+        }
+    }
+}

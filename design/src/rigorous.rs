@@ -48,7 +48,9 @@ pub struct Rigorous {
 /// Branch and bound settings.
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
-    /// Sub-boxes evaluated at most (each costs one interval and one interval-dual evaluation).
+    /// Sub-boxes evaluated at most (each costs a point evaluation with gradients and a box
+    /// evaluation with gradients and, up to 8 variables, Hessians). 0: automatic,
+    /// [`AUTO_WORK`] / (enclosures per scalar), about 1000 boxes (~40 ms) for the paper example.
     pub budget: usize,
     /// Stop when every box's bound is within abs_tol + rel_tol * (sampled maximum).
     pub abs_tol: f64,
@@ -58,11 +60,20 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
-            budget: 200_000,
+            budget: 0,
             abs_tol: 2e-4,
             rel_tol: 2e-4,
         }
     }
+}
+
+/// Work of the automatic budget: boxes x (1 + d + d (d + 1) / 2) with second order,
+/// boxes x (1 + d) with first order, d = n_x + n_u.
+pub const AUTO_WORK: usize = 10_000;
+
+fn auto_budget(d: usize) -> usize {
+    let per = if d <= 8 { 1 + d + d * (d + 1) / 2 } else { 1 + d };
+    (AUTO_WORK / per).clamp(200, 200_000)
 }
 
 /// [`rigorous_with`] with the default [`Options`].
@@ -81,6 +92,11 @@ pub fn rigorous_with(
 ) -> Result<Rigorous, DesignError> {
     let setup = Setup::new(model, t, n1)?;
     let d = setup.nx + setup.nu;
+    let mut opts = *opts;
+    if opts.budget == 0 {
+        opts.budget = auto_budget(d);
+    }
+    let opts = &opts;
     match d {
         // Second order (Hessians) up to 8 variables, first order beyond.
         0..=2 => run::<2, Jet2<2>>(&setup, opts),

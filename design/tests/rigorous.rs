@@ -22,19 +22,95 @@ fn run(m: &TsModel) -> (Rigorous, DMatrix<f64>, usize, f64) {
     (r, tr.t.clone(), n1, ms)
 }
 
+fn paper_with(from: &str, to: &str) -> TsModel {
+    let text = ts_model::PAPER_EXAMPLE_TOML.replace(from, to);
+    assert_ne!(text, ts_model::PAPER_EXAMPLE_TOML, "{from} not in the paper example");
+    parse_model(&text, "paper-variant.toml").unwrap()
+}
+
 #[test]
 fn paper_example() {
-    let (r, _, _, _) = run(&TsModel::paper());
+    let (r, _, _, ms) = run(&TsModel::paper());
+    // xi = c x2 with c = 0.5, y = x2: k1 = 0.5 exactly; psi = 0 symbolically: k8 = 0.5.
     assert!(r.k1.value >= 0.5 && r.k1.value <= 0.5 + 1e-6, "{:?}", r.k1);
+    assert!(r.k8.value >= 0.5 && r.k8.value <= 0.6, "{:?}", r.k8);
+    assert!(r.k6.value >= 0.0 && r.k6.value <= 2e-2, "{:?}", r.k6);
+    assert!(r.k7.value >= 0.0 && r.k7.value <= 5e-2, "{:?}", r.k7);
+    assert_eq!(r.y_max, 2.0);
+    assert!(r.k8.method.contains("g(0,u) = 0") || r.k8.method.contains("psi(0,u)"));
+    assert!(ms < 5000.0);
+}
+
+#[test]
+fn paper_example_with_a_larger_budget_is_tighter() {
+    let m = TsModel::paper();
+    let tr = Transform::new(&m.c, &m.r).unwrap();
+    let o = Options { budget: 12_000, ..Options::default() };
+    let r = rigorous_with(&m, &tr.t, 1, &o).unwrap();
+    eprintln!("{r:#?}");
     assert!(r.k8.value >= 0.5 && r.k8.value <= 0.5 + 1e-2, "{:?}", r.k8);
-    assert!(r.k6.value >= 0.0 && r.k6.value <= 1e-2, "{:?}", r.k6);
-    assert!(r.k7.value >= 0.0 && r.k7.value <= 1e-2, "{:?}", r.k7);
+    assert!(r.k6.value <= 2e-3 && r.k7.value <= 1e-2, "{:?} {:?}", r.k6, r.k7);
+    assert!(r.k1.value <= 0.5 + 1e-6);
 }
 
 #[test]
 fn three_state_example() {
     let (r, _, _, _) = run(&three_state());
-    assert!(r.k8.value >= 0.3, "{:?}", r.k8);
+    // xi = c x3, c = 0.3, y = (x2, x3), psi = 0: the true k1 and k8 are 0.3.
+    assert!(r.k1.value >= 0.3 && r.k1.value <= 0.3 + 1e-6, "{:?}", r.k1);
+    assert!(r.k8.value >= 0.3 && r.k8.value.is_finite(), "{:?}", r.k8);
+    assert!(r.k6.value.is_finite() && r.k7.value.is_finite());
+}
+
+#[test]
+fn psi_nonzero_is_bounded_from_above() {
+    // psi_1 = 0.1 sin(x1) with x1 in [-2, 2]: sup ||(T psi)^11|| = 0.1 (T = I, n1 = 1).
+    let m = paper_with("\"-x1 + (3 + sin(x2)) / 2 * x2\"", "\"-x1 + (3 + sin(x2)) / 2 * x2 + 0.1 * sin(x1)\"");
+    let (r, t, n1, _) = run(&m);
+    assert_eq!((t.clone(), n1), (DMatrix::identity(2, 2), 1));
+    let sampled = ts_model::psi::max_psi(&m).unwrap();
+    assert!(sampled.max_abs[0] > 0.099, "{sampled:?}");
+    assert!(r.k6.value >= sampled.max_abs[0], "{:?} vs sampled {}", r.k6, sampled.max_abs[0]);
+    assert!(r.k6.value >= 0.1 && r.k6.value <= 0.2, "{:?}", r.k6);
+    // psi(0, u) = 0 still (sin 0 = 0): k8 >= 0.5 and finite.
+    assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
+}
+
+#[test]
+fn region_without_the_origin_gives_no_k8() {
+    let m = paper_with("x = [[-2.0, 2.0], [-2.0, 2.0]]", "x = [[0.5, 2.0], [-2.0, 2.0]]");
+    let (r, _, _, _) = run(&m);
+    assert!(r.k8.value.is_infinite(), "{:?}", r.k8);
+    assert!(r.k8.method.contains("does not contain x = 0"), "{}", r.k8.method);
+    assert!(r.k6.value.is_finite());
+}
+
+#[test]
+fn xi_not_vanishing_gives_no_k8_and_no_k1() {
+    let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x2 + 0.01\"]");
+    let (r, _, _, _) = run(&m);
+    assert!(r.k8.value.is_infinite() && r.k8.method.contains("not proved zero"), "{:?}", r.k8);
+    assert!(r.k1.value.is_infinite() && r.k1.method.contains("not proved zero"), "{:?}", r.k1);
+}
+
+#[test]
+fn xi_on_an_unmeasured_state_gives_no_k1() {
+    let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x1\"]");
+    let (r, _, _, _) = run(&m);
+    assert!(r.k1.value.is_infinite() && r.k1.method.contains("does not read"), "{:?}", r.k1);
+    // k8 still holds: ||R xi|| = 0.5 |x1| <= 0.5 ||x||.
+    assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
+}
+
+#[test]
+fn a_model_without_plant_is_an_error() {
+    let mut m = TsModel::paper();
+    m.plant = None;
+    let tr = Transform::new(&m.c, &m.r).unwrap();
+    assert!(rigorous(&m, &tr.t, 1).is_err());
+    let mut m = TsModel::paper();
+    m.region = None;
+    assert!(rigorous(&m, &tr.t, 1).is_err());
 }
 
 #[test]
@@ -43,15 +119,27 @@ fn budget_sweep() {
     for m in [TsModel::paper(), three_state()] {
         let tr = Transform::new(&m.c, &m.r).unwrap();
         let n1 = m.nx() - m.ny();
-        for budget in [500, 2000, 8000, 32000] {
+        for budget in [300, 1000, 4000] {
             let o = Options { budget, ..Options::default() };
             let t0 = Instant::now();
+            let c0 = cpu_ms();
             let r = rigorous_with(&m, &tr.t, n1, &o).unwrap();
+            let cpu = cpu_ms() - c0;
             eprintln!(
-                "{} budget {budget}: k1 {:.6} k6 {:.3e} k7 {:.3e} k8 {:.6} boxes {} {:.1} ms",
+                "{} budget {budget}: k1 {:.6} k6 {:.3e} k7 {:.3e} k8 {:.6} boxes {} {:.1} ms wall, {cpu:.0} ms cpu",
                 m.name, r.k1.value, r.k6.value, r.k7.value, r.k8.value, r.boxes,
                 t0.elapsed().as_secs_f64() * 1e3
             );
         }
     }
+}
+
+/// CPU time of this thread (ms, 10 ms resolution): wall time is meaningless on a loaded machine.
+fn cpu_ms() -> f64 {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11).and_then(|v| v.parse().ok()).unwrap_or(0.0)
+        + f.get(12).and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    ticks * 10.0
 }

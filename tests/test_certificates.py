@@ -98,8 +98,10 @@ def test_refused_models_name_the_condition(designs, name):
 
 
 def test_paper_reading_is_unsound_for_two_unmeasured_states(designs):
-    """The printed (46) (2 k2 P11) certifies four_state_paper_only; the checker (sound) refuses it."""
-    res, out = designs("four_state_paper_only", "--reading", "paper")
+    """The printed (46) (2 k2 P11) certifies four_state_paper_only; the checker (sound) refuses it.
+    The file's stated bounds are the true constants (k1 = k8 = 0.2, k2 = 0.5, k3..k7 = 0), so the
+    only unsound step left is (46)'s 2 k2 P11 (and the printed alpha, which drops xi)."""
+    res, out = designs("four_state_paper_only", "--reading", "paper", "--bounds", "stated")
     if res.returncode == 2 or "reading" in res.stderr and "unexpected" in res.stderr:
         pytest.skip(f"tsfmu design has no --reading paper: {res.stderr.strip()}")
     if out is None:

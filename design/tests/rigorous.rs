@@ -16,9 +16,10 @@ fn run(m: &TsModel) -> (Rigorous, DMatrix<f64>, usize, f64) {
     let tr = Transform::new(&m.c, &m.r).unwrap();
     let n1 = m.nx() - m.ny();
     let t0 = Instant::now();
+    let c0 = cpu_ms();
     let r = rigorous(m, &tr.t, n1).unwrap();
     let ms = t0.elapsed().as_secs_f64() * 1e3;
-    eprintln!("{}: {r:#?} in {ms:.1} ms", m.name);
+    eprintln!("{}: {r:#?} in {ms:.1} ms wall, {:.0} ms cpu", m.name, cpu_ms() - c0);
     (r, tr.t.clone(), n1, ms)
 }
 
@@ -142,4 +143,108 @@ fn cpu_ms() -> f64 {
     let ticks: f64 = f.get(11).and_then(|v| v.parse().ok()).unwrap_or(0.0)
         + f.get(12).and_then(|v| v.parse().ok()).unwrap_or(0.0);
     ticks * 10.0
+}
+
+/// n_x states, one input, y = x_n, two rules in sin(y): psi = 0 symbolically, xi = 0.5 x_n.
+fn chain_model(n: usize) -> TsModel {
+    let states: Vec<String> = (1..=n).map(|k| format!("x{k}")).collect();
+    let a = |i: usize, r: usize, c: usize| -> f64 {
+        if r == c {
+            -1.0 - 0.1 * r as f64
+        } else if c == r + 1 {
+            1.0 + i as f64 * 0.5
+        } else {
+            0.0
+        }
+    };
+    let mat = |i: usize| {
+        let rows: Vec<String> = (0..n)
+            .map(|r| format!("[{}]", (0..n).map(|c| format!("{:.1}", a(i, r, c))).collect::<Vec<_>>().join(", ")))
+            .collect();
+        format!("[{}]", rows.join(", "))
+    };
+    let b = |i: usize| {
+        let rows: Vec<String> = (0..n).map(|r| if r == n - 1 { format!("[{:.1}]", 1.0 + i as f64) } else { "[0.0]".into() }).collect();
+        format!("[{}]", rows.join(", "))
+    };
+    let row = |i: usize, r: usize| {
+        let mut t: Vec<String> = (0..n).filter(|&c| a(i, r, c) != 0.0).map(|c| format!("{:.1} * x{}", a(i, r, c), c + 1)).collect();
+        if r == n - 1 {
+            t.push(format!("{:.1} * u", 1.0 + i as f64));
+        }
+        format!("({})", t.join(" + "))
+    };
+    let f: Vec<String> = (0..n)
+        .map(|r| format!("\"(1 + sin(x{n})) / 2 * {} + (1 - (1 + sin(x{n})) / 2) * {}\"", row(0, r), row(1, r)))
+        .collect();
+    let c: Vec<String> = (0..n).map(|k| if k == n - 1 { "1.0".into() } else { "0.0".into() }).collect();
+    let text = format!(
+        r#"name = "chain{n}"
+states = [{st}]
+inputs = ["u"]
+outputs = ["y"]
+C = [[{c}]]
+R = [{r}]
+[premise]
+names = ["z"]
+expressions = ["y"]
+[[rules]]
+A = {a0}
+B = {b0}
+membership = "(1 + sin(z)) / 2"
+[[rules]]
+A = {a1}
+B = {b1}
+membership = "1 - (1 + sin(z)) / 2"
+[plant]
+f = [{f}]
+xi = ["c * x{n}"]
+parameters = {{ c = 0.5 }}
+x0 = [{x0}]
+[bounds]
+k1 = 0.5
+k2 = 1.0
+k3 = 1.0
+k4 = 1.0
+k5 = 1.0
+k6 = 0.0
+k7 = 0.0
+k8 = 1.0
+ev11 = 1.0
+ev21 = 1.0
+[design]
+dominant = "mean"
+As = [[-5.0]]
+lambda = 10.0
+alpha = 16.0
+[region]
+x = [{xr}]
+u = [[-5.0, 5.0]]
+points = 3
+"#,
+        st = states.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", "),
+        c = c.join(", "),
+        r = c.iter().map(|v| format!("[{v}]")).collect::<Vec<_>>().join(", "),
+        a0 = mat(0),
+        a1 = mat(1),
+        b0 = b(0),
+        b1 = b(1),
+        f = f.join(", "),
+        x0 = vec!["0.1"; n].join(", "),
+        xr = vec!["[-1.0, 1.0]"; n].join(", "),
+    );
+    parse_model(&text, "chain.toml").unwrap()
+}
+
+#[test]
+fn eight_states_finish_in_about_a_second() {
+    let m = chain_model(8);
+    let tr = Transform::new(&m.c, &m.r).unwrap();
+    let c0 = cpu_ms();
+    let r = rigorous(&m, &tr.t, 7).unwrap();
+    let cpu = cpu_ms() - c0;
+    eprintln!("chain8: {r:#?}, {cpu} ms cpu");
+    assert!(r.k1.value >= 0.5 && r.k1.value <= 0.5 + 1e-6, "{:?}", r.k1);
+    assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
+    assert!(cpu < 3000.0, "{cpu} ms");
 }

@@ -69,8 +69,8 @@ impl Default for Options {
 
 /// Work of the automatic budget: boxes x (1 + d + d (d + 1) / 2) with second order,
 /// boxes x (1 + d) / 4 with first order (cheaper per variable), d = n_x + n_u. Measured CPU
-/// time on this machine: paper example (d = 3) about 40 ms, n_x = 8 (d = 9) about 1 s.
-pub const AUTO_WORK: usize = 10_000;
+/// time on this machine: paper example (d = 3) about 30 ms, n_x = 8 (d = 9) about 0.5 s.
+pub const AUTO_WORK: usize = 6_000;
 
 fn auto_budget(d: usize) -> usize {
     let per = if d <= 8 {

@@ -396,11 +396,59 @@ pub fn y_max(c: &DMatrix<f64>, x: &[[f64; 2]]) -> f64 {
 
 /// k1, k6, k7, k8 proved by interval arithmetic over the region.
 fn upper_bounds(model: &TsModel, tr: &Transform, out: &mut Computed) -> Result<(), DesignError> {
-    // PLACEHOLDER until the interval module lands: sampled values (NOT rigorous).
-    let _ = (model, tr);
-    for k in [0, 5, 6, 7] {
-        out.k[k] = out.sampled[k];
-        out.method[k] = "PLACEHOLDER sampled".into();
+    // Exact sector-nonlinearity models first: psi = 0 symbolically, xi = M x exactly.
+    let ex = crate::symbolic::analyse(model);
+    // A proved upper bound of ||M||_2: the smaller of the rigorous magnitude bound and the
+    // floating-point SVD with a slack far above its error.
+    let up_norm = |m: &DMatrix<f64>| {
+        let mag: Vec<f64> = (0..m.nrows())
+            .flat_map(|r| (0..m.ncols()).map(move |c| (r, c)))
+            .map(|(r, c)| m[(r, c)].abs())
+            .collect();
+        let rig = crate::interval::spectral_up(&mag, m.nrows(), m.ncols());
+        rig.min(norm2(m) * (1.0 + 1e-12) + 1e-300)
+    };
+    let mut exact = [None, None, None, None];
+    if ex.psi_zero {
+        let why = format!("symbolic: psi = 0 ({})", ex.reason);
+        exact[1] = Some((0.0, why.clone()));
+        exact[2] = Some((0.0, why));
+        if let Some(m) = &ex.xi_linear {
+            exact[3] = Some((
+                up_norm(&(&model.r * m)),
+                "symbolic: psi = 0, xi = M x exactly: ||R M||".to_string(),
+            ));
+        }
+    }
+    if let Some(m) = &ex.xi_linear {
+        // xi = M x = M' C x when M = M' C exactly: ||xi|| <= ||M'|| ||y||.
+        let cct = &model.c * model.c.transpose();
+        if let Some(cp) = cct.try_inverse().map(|i| model.c.transpose() * i) {
+            let mp = m * cp;
+            if (&mp * &model.c - m).amax() == 0.0 {
+                exact[0] = Some((
+                    up_norm(&mp),
+                    "symbolic: xi = M' y exactly: ||M'||".to_string(),
+                ));
+            }
+        }
+    }
+    let r = if exact.iter().all(|e| e.is_some()) {
+        None
+    } else {
+        Some(crate::rigorous::rigorous(model, &tr.t, tr.n1)?)
+    };
+    for (slot, k) in [0, 5, 6, 7].into_iter().enumerate() {
+        let (v, m) = match (&exact[slot], &r) {
+            (Some((v, m)), _) => (*v, m.clone()),
+            (None, Some(r)) => {
+                let b = [&r.k1, &r.k6, &r.k7, &r.k8][slot];
+                (b.value, b.method.clone())
+            }
+            (None, None) => unreachable!("rigorous bounds computed when a symbolic one is missing"),
+        };
+        out.k[k] = Some(v);
+        out.method[k] = m;
     }
     Ok(())
 }

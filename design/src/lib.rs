@@ -23,6 +23,7 @@ pub mod observer;
 pub mod recheck;
 pub mod rigorous;
 mod report;
+pub mod symbolic;
 pub mod synthetic;
 pub mod transform;
 

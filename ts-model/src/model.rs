@@ -15,6 +15,38 @@ pub struct Rule {
     pub membership: Expr,
 }
 
+/// The memberships the runtime uses, made from the raw values `h[i] = h_i(z)` of the model
+/// file, in place: `m_i = clamp(h_i, 0, 1)`, then `h_i = m_i / sum_j m_j`, or `h_i = 1/s` when
+/// every `m_i` is 0. Inside the region the file was checked on, the raw memberships already are a
+/// partition of unity and this changes nothing (when they sum to 1 exactly, bit for bit); outside
+/// it, memberships that extrapolate (e.g. piecewise-linear ones) still give convex weights.
+///
+/// The one rule for every run-time use (observer (31), controller (34), psi (3)): call this, do
+/// not re-implement it. `Err(i)`: raw `h[i]` is not finite (NaN or +-inf, e.g. a membership
+/// evaluated outside its domain); `h` is then unchanged and the caller must refuse the value.
+pub fn normalize_memberships(h: &mut [f64]) -> Result<(), usize> {
+    if let Some(i) = h.iter().position(|v| !v.is_finite()) {
+        return Err(i);
+    }
+    if h.is_empty() {
+        return Ok(());
+    }
+    let mut sum = 0.0;
+    for v in h.iter_mut() {
+        *v = v.clamp(0.0, 1.0);
+        sum += *v;
+    }
+    if sum == 0.0 {
+        h.fill(1.0 / h.len() as f64);
+    } else if sum != 1.0 {
+        // (Dividing by exactly 1 would change nothing.)
+        for v in h.iter_mut() {
+            *v /= sum;
+        }
+    }
+    Ok(())
+}
+
 /// Bounds of the Theorem as stated by the user: (22), ||xi|| <= k1 ||y||, ||psi + R xi|| <= k8 ||x||.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bounds {

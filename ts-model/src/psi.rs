@@ -98,7 +98,7 @@ impl Workspace {
     fn psi(&mut self, m: &TsModel, plant: &Plant, x: &[f64], u: &[f64], out: &mut [f64]) {
         m.output_into(x, &mut self.y);
         m.premise_into(&self.y, &mut self.z);
-        m.memberships_into(&self.z, &mut self.h);
+        m.weights_into(&self.z, &mut self.h);
         plant.values_into(x, u, &mut self.vals);
         for (k, o) in out.iter_mut().enumerate() {
             let mut ts = 0.0;
@@ -127,7 +127,18 @@ impl TsModel {
         }
     }
 
-    /// Memberships h_i(z) of (2).
+    /// The weights h_i(z) the runtime uses: the raw memberships made convex by
+    /// [`crate::model::normalize_memberships`]. A non-finite raw membership makes every weight
+    /// NaN (so that whatever is computed from them is NaN and reported, not a number).
+    pub fn weights_into(&self, z: &[f64], h: &mut [f64]) {
+        self.memberships_into(z, h);
+        if crate::model::normalize_memberships(h).is_err() {
+            h.fill(f64::NAN);
+        }
+    }
+
+    /// Raw memberships h_i(z) of (2), as the model file defines them (what the file checks test;
+    /// the runtime uses [`TsModel::weights_into`]).
     pub fn memberships_into(&self, z: &[f64], h: &mut [f64]) {
         for (hi, rule) in h.iter_mut().zip(&self.rules) {
             *hi = rule.membership.eval(z);

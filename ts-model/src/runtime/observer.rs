@@ -12,6 +12,7 @@ use super::linalg::{mat_vec, norm, sym_eigen};
 use super::{check_finite, check_len, check_substeps, substeps, StepError};
 use crate::design_file::{ControllerGains, Rows};
 use crate::expr::Expr;
+use crate::model::normalize_memberships;
 use crate::TsModel;
 
 /// Default internal step of the observer: 10 sub-steps per 1 ms communication step.
@@ -380,7 +381,8 @@ impl ObserverController {
         &self.mbar
     }
 
-    /// z and h_i(z) of the last [`control`](Self::control) or [`step`](Self::step).
+    /// z and the weights h_i(z) (clamped and renormalised by [`normalize_memberships`]) of the
+    /// last [`control`](Self::control) or [`step`](Self::step).
     pub fn premise_values(&self) -> &[f64] {
         &self.z
     }
@@ -530,7 +532,12 @@ impl ObserverController {
         for (hi, ex) in self.h.iter_mut().zip(&self.memberships) {
             *hi = ex.eval(&self.z);
         }
-        check_finite("h (memberships)", &self.h)?;
+        // Clamped to [0, 1] and renormalised (the one run-time rule); non-finite is refused.
+        normalize_memberships(&mut self.h).map_err(|index| StepError::NonFinite {
+            quantity: "h (memberships)",
+            index,
+            value: self.h[index],
+        })?;
         let (nx, nu) = (self.nx, self.nu);
         self.az.fill(0.0);
         self.bz.fill(0.0);

@@ -19,6 +19,7 @@ pub mod lmi;
 pub mod observer;
 pub mod recheck;
 mod report;
+pub mod sampled;
 pub mod synthetic;
 pub mod transform;
 

@@ -9,9 +9,11 @@ pub mod closed_loop;
 mod linalg;
 pub mod observer;
 pub mod plant;
+mod validity;
 
 pub use observer::{Injection, ObserverController, ObserverParams, ParamError};
 pub use plant::{Plant, PlantError};
+pub use validity::Validity;
 
 /// Why a step (or a control evaluation) was refused; the caller's state is left unchanged.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -95,8 +97,9 @@ pub(crate) fn check_substeps(h: f64, dt: f64) -> Result<(), StepError> {
 }
 
 /// Number of sub-steps of at most `dt` that cover `h` exactly (h/n each); a slack of 1e-9
-/// sub-steps keeps h = 10 dt from becoming 11 sub-steps through rounding.
-pub(crate) fn substeps(h: f64, dt: f64) -> usize {
+/// sub-steps keeps h = 10 dt from becoming 11 sub-steps through rounding. Public so that
+/// analyses of the sampled loop (ts-design's `sampled`) use exactly the runtime's sub-steps.
+pub fn substeps(h: f64, dt: f64) -> usize {
     let n = (h / dt - 1e-9).ceil();
     if n < 1.0 {
         1

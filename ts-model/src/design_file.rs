@@ -55,6 +55,16 @@ pub struct DesignFile {
     pub report: serde_json::Value,
 }
 
+impl DesignFile {
+    /// `report.certificate.validity.h_max`: the largest communication step the design found
+    /// the sampled loop stable for; None when absent, null or not a number.
+    pub fn h_max(&self) -> Option<f64> {
+        self.report
+            .pointer("/certificate/validity/h_max")
+            .and_then(serde_json::Value::as_f64)
+    }
+}
+
 /// 64-bit FNV-1a digest as 16 hex digits: stable across platforms and Rust versions.
 pub fn digest(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

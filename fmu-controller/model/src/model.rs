@@ -6,7 +6,7 @@ use crate::table::{describe, guid, Layout};
 use fmi2_export::{Model, ModelError, StepOutcome, Values};
 use model_description::ScalarVariable;
 use std::path::Path;
-use ts_model::runtime::{self, Injection, StepError};
+use ts_model::runtime::{self, Injection, StepError, Validity};
 
 /// One controller FMU instance.
 pub struct ObserverController {
@@ -22,6 +22,9 @@ pub struct ObserverController {
     x_hat: Vec<f64>,
     u_new: Vec<f64>,
     e_new: Vec<f64>,
+    /// The region x_hat is watched in and the design's h_max, each warned about once per
+    /// instance (issue 9, 4).
+    validity: Validity,
 }
 
 impl ObserverController {
@@ -57,11 +60,20 @@ impl ObserverController {
             x_hat: vec![0.0; l.nx],
             u_new: vec![0.0; l.nu],
             e_new: vec![0.0; l.ny],
+            validity: Validity::new(
+                model.region.as_ref().map(|r| r.x.clone()).unwrap_or_default(),
+                data.design.h_max(),
+            ),
         })
     }
 
     pub fn layout(&self) -> &Layout {
         &self.l
+    }
+
+    /// The region and h_max this instance warns about.
+    pub fn validity(&self) -> &Validity {
+        &self.validity
     }
 
     /// u_new = -K_z(y) x_hat (34) and e_new = y - C x_hat from the buffers; nothing is written
@@ -167,6 +179,9 @@ impl Model for ObserverController {
             return Ok(discard("outputs after the step", e));
         }
         v.reals_mut(l.x_hat, l.nx).copy_from_slice(&self.x_hat);
-        Ok(StepOutcome::Ok)
+        Ok(match self.validity.check("x_hat", &self.x_hat, t + h, h) {
+            Some(w) => StepOutcome::Warning(w),
+            None => StepOutcome::Ok,
+        })
     }
 }

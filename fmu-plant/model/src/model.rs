@@ -6,7 +6,7 @@ use crate::table::{describe, guid, Layout};
 use fmi2_export::{Model, ModelError, StepOutcome, Values};
 use model_description::ScalarVariable;
 use std::path::Path;
-use ts_model::runtime;
+use ts_model::runtime::{self, Validity};
 
 /// One plant FMU instance.
 pub struct Plant {
@@ -17,6 +17,8 @@ pub struct Plant {
     x: Vec<f64>,
     u: Vec<f64>,
     y: Vec<f64>,
+    /// The model's region, where x is watched (warned about once per instance; issue 9, 4).
+    validity: Validity,
 }
 
 impl Plant {
@@ -37,11 +39,20 @@ impl Plant {
             x: vec![0.0; l.nx],
             u: vec![0.0; l.nu],
             y: vec![0.0; l.ny],
+            validity: Validity::new(
+                model.region.as_ref().map(|r| r.x.clone()).unwrap_or_default(),
+                None,
+            ),
         })
     }
 
     pub fn layout(&self) -> &Layout {
         &self.l
+    }
+
+    /// The region this instance warns about.
+    pub fn validity(&self) -> &Validity {
+        &self.validity
     }
 }
 
@@ -97,6 +108,9 @@ impl Model for Plant {
             });
         }
         v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);
-        Ok(StepOutcome::Ok)
+        Ok(match self.validity.check("x", &self.x, t + h, h) {
+            Some(w) => StepOutcome::Warning(w),
+            None => StepOutcome::Ok,
+        })
     }
 }

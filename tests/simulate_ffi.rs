@@ -342,8 +342,11 @@ fn an_error_status_names_the_fmu_the_function_t_and_what_the_fmu_said() {
     );
 }
 
+/// fmi2Warning is not an error: the step was done. `tsfmu simulate` prints what the FMU logged
+/// for it (`tsfmu: warning: <label>: <text>`, one line per line) and goes on (issue 9, 4: the
+/// FMUs warn when the state leaves the region or h exceeds h_max).
 #[test]
-fn a_warning_status_is_an_error_too() {
+fn a_warning_status_is_printed_and_the_run_goes_on() {
     let (c, p) = fixture();
     let opts = SimOptions {
         step: 0.1,
@@ -351,12 +354,31 @@ fn a_warning_status_is_an_error_too() {
         overrides_plant: vec![("warn_at".into(), 0.45)],
         ..SimOptions::default()
     };
-    let e = format!("{:#}", simulate(c, p, &opts).unwrap_err());
+    let traj = simulate(c, p, &opts).unwrap();
+    assert_eq!(traj.len(), 11);
+    // Through the CLI: one line per warning step (t = 0.5 .. 0.9), on stderr.
+    let out = Command::new(env!("CARGO_BIN_EXE_tsfmu"))
+        .arg("simulate")
+        .args([c, p])
+        .args(["--step", "0.1", "--stop", "1", "--quiet", "--set-plant", "warn_at=0.45"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("tsfmu: warning: ")).collect();
+    assert_eq!(lines.len(), 5, "{err}");
     assert!(
-        e.contains("fmi2Warning") && e.contains(&format!("t = {}", 5.0 * 0.1)),
-        "{e}"
+        lines[0].contains("plant FMU") && lines[0].contains("fixture plant warns at t = 0.5"),
+        "{err}"
     );
-    assert!(e.contains("fixture plant warns"), "{e}");
+    assert_eq!(
+        simulate::fmu::warning_lines("X", &["WARN: a\nb".into(), "ERROR: c".into()]),
+        ["tsfmu: warning: X: a", "tsfmu: warning: X: b"]
+    );
+    assert_eq!(
+        simulate::fmu::warning_lines("X", &[]),
+        ["tsfmu: warning: X: returned fmi2Warning (it logged no message)"]
+    );
 }
 
 #[test]

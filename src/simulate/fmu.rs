@@ -126,7 +126,7 @@ impl FmuSlave {
                     "fmi2SetBoolean",
                 ),
             };
-            check(r, &self.instance_name).with_context(|| {
+            check(r, &self.instance_name, &self.label).with_context(|| {
                 format!(
                     "{}: {function} of start value `{name}` = {value:?}",
                     self.label
@@ -231,6 +231,24 @@ fn real_ports(label: &str, all: &[ScalarVariable]) -> Result<Variables> {
     Ok(vars)
 }
 
+/// The lines `tsfmu simulate` prints for an fmi2Warning: each line of each message the FMU
+/// logged with status fmi2Warning (captured as `WARN: ...`), or one line saying it logged none.
+pub fn warning_lines(label: &str, logged: &[String]) -> Vec<String> {
+    let lines: Vec<String> = logged
+        .iter()
+        .filter_map(|m| m.strip_prefix("WARN: "))
+        .flat_map(str::lines)
+        .map(|l| format!("tsfmu: warning: {label}: {l}"))
+        .collect();
+    if lines.is_empty() {
+        vec![format!(
+            "tsfmu: warning: {label}: returned fmi2Warning (it logged no message)"
+        )]
+    } else {
+        lines
+    }
+}
+
 fn said(logged: &[String]) -> String {
     if logged.is_empty() {
         String::new()
@@ -239,11 +257,19 @@ fn said(logged: &[String]) -> String {
     }
 }
 
-/// Every status but fmi2OK is an error (a warning too: this master does not ignore them).
-fn check(r: Result<Fmi2Res, Fmi2Error>, instance: &str) -> Result<()> {
+/// fmi2OK passes. fmi2Warning passes too (the call did its work: e.g. the tsfmu FMUs' step
+/// that left the model's region or exceeded h_max, issue 9), and what the FMU logged for it is
+/// printed on stderr, one `tsfmu: warning: <label>: <text>` line per line of its messages
+/// (see [`print_warnings`]). Every other status is an error.
+fn check(r: Result<Fmi2Res, Fmi2Error>, instance: &str, label: &str) -> Result<()> {
     let status = match r {
         Ok(Fmi2Res::OK) => return Ok(()),
-        Ok(Fmi2Res::Warning) => "fmi2Warning",
+        Ok(Fmi2Res::Warning) => {
+            for line in warning_lines(label, &fmu_log::take(instance)) {
+                eprintln!("{line}");
+            }
+            return Ok(());
+        }
         Ok(Fmi2Res::Pending) => "fmi2Pending (asynchronous doStep is not supported)",
         Err(Fmi2Error::Discard) => "fmi2Discard",
         Err(Fmi2Error::Error) => "fmi2Error",
@@ -263,15 +289,16 @@ impl Slave for FmuSlave {
     }
 
     fn init(&mut self, start: f64, stop: f64) -> Result<()> {
-        let n = &self.instance_name;
+        let (n, l) = (&self.instance_name, &self.label);
         check(
             Common::setup_experiment(&mut self.instance, None, start, Some(stop)),
             n,
+            l,
         )
         .context("fmi2SetupExperiment")?;
-        check(Common::enter_initialization_mode(&mut self.instance), n)
+        check(Common::enter_initialization_mode(&mut self.instance), n, l)
             .context("fmi2EnterInitializationMode")?;
-        check(Common::exit_initialization_mode(&mut self.instance), n)
+        check(Common::exit_initialization_mode(&mut self.instance), n, l)
             .context("fmi2ExitInitializationMode")
     }
 
@@ -279,6 +306,7 @@ impl Slave for FmuSlave {
         check(
             Common::set_real(&mut self.instance, vrs, values),
             &self.instance_name,
+            &self.label,
         )
     }
 
@@ -286,14 +314,23 @@ impl Slave for FmuSlave {
         check(
             Common::get_real(&mut self.instance, vrs, values),
             &self.instance_name,
+            &self.label,
         )
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        check(self.instance.do_step(t, h, true), &self.instance_name)
+        check(
+            self.instance.do_step(t, h, true),
+            &self.instance_name,
+            &self.label,
+        )
     }
 
     fn terminate(&mut self) -> Result<()> {
-        check(Common::terminate(&mut self.instance), &self.instance_name)
+        check(
+            Common::terminate(&mut self.instance),
+            &self.instance_name,
+            &self.label,
+        )
     }
 }

@@ -5,6 +5,12 @@ use super::*;
 
 pub const H: f64 = 1e-3;
 
+/// The step was done: fmi2OK, or fmi2Warning (the FMUs warn once when the state leaves the
+/// model's region or h exceeds h_max, issue 9; the values are as with fmi2OK).
+pub fn stepped(s: fmi2Status) -> bool {
+    s == OK || s == WARNING
+}
+
 /// Small deterministic generator (xorshift64*), so failures reproduce.
 pub struct Rng(pub u64);
 impl Rng {
@@ -109,7 +115,7 @@ pub fn huge_inputs(t: &Target) -> FaultTally {
                 let before = finite_outputs(t, &i).unwrap_or(before);
                 i.clear();
                 match i.step(H) {
-                    s if s == OK => {
+                    s if stepped(s) => {
                         tally.ok += 1;
                         finite_outputs(t, &i).unwrap_or_else(|e| panic!("{what}: OK but {e}"));
                     }
@@ -160,7 +166,7 @@ pub fn extreme_parameters(t: &Target) -> FaultTally {
             }
             for k in 0..20 {
                 match i.step(H) {
-                    s if s == OK => {
+                    s if stepped(s) => {
                         tally.ok += 1;
                         finite_outputs(t, &i)
                             .unwrap_or_else(|e| panic!("{what}, step {k}: OK but {e}"));
@@ -205,7 +211,7 @@ pub fn random_inputs(t: &Target, seed: u64, steps: usize) -> (usize, usize) {
         let u: Vec<f64> = ins.iter().map(|_| rng.magnitude(-3.0, hi)).collect();
         assert_eq!(i.set_reals(&ins, &u), OK);
         match i.step(H) {
-            s if s == OK => {
+            s if stepped(s) => {
                 finite_outputs(t, &i).unwrap_or_else(|e| panic!("step {k}, u = {u:?}: {e}"));
             }
             s if s == DISCARD => {
@@ -233,7 +239,8 @@ fn trajectory(t: &Target, i: &mut Inst, k: usize, steps: usize) -> Vec<Vec<u64>>
     (0..steps)
         .map(|n| {
             assert_eq!(i.set_reals(&ins, &schedule(k, n, ins.len())), OK);
-            assert_eq!(i.step(H), OK, "instance {k} step {n}: {:?}", i.messages());
+            let s = i.step(H);
+            assert!(stepped(s), "instance {k} step {n}: {s} {:?}", i.messages());
             i.real_bits(&all).unwrap()
         })
         .collect()
@@ -265,7 +272,7 @@ pub fn parallel_equals_sequential(t: &Target, n: usize, steps: usize) -> usize {
     for step in 0..steps {
         for (k, i) in insts.iter_mut().enumerate() {
             assert_eq!(i.set_reals(&ins, &schedule(k, step, ins.len())), OK);
-            assert_eq!(i.step(H), OK);
+            assert!(stepped(i.step(H)));
             interleaved[k].push(i.real_bits(&t.all_reals()).unwrap());
         }
     }
@@ -313,7 +320,8 @@ pub fn state_round_trips(t: &Target) -> usize {
             (0..40)
                 .map(|n| {
                     assert_eq!(i.set_reals(&ins, &schedule(3, at + n, ins.len())), OK);
-                    assert_eq!(i.step(H), OK, "{:?}", i.messages());
+                    let s = i.step(H);
+                    assert!(stepped(s), "{s} {:?}", i.messages());
                     i.real_bits(&t.all_reals()).unwrap()
                 })
                 .collect::<Vec<_>>()

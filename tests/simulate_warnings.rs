@@ -34,7 +34,7 @@ fn simulate(fmus: &(PathBuf, PathBuf), extra: &[&str]) -> Vec<String> {
         fmus.1.as_os_str(),
         "--quiet".as_ref(),
     ];
-    args.extend(extra.iter().map(|a| a.as_ref()));
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
     let out = tsfmu(&args);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{err}");

@@ -58,9 +58,12 @@ pub const POINTS_PER_DECADE: usize = 200;
 
 /// The largest communication step h for which the sampled closed loop (what the two FMUs do per
 /// step, Gauss-Seidel coupling; see the module docs) has spectral radius < 1 at every vertex i
-/// (plant A_i, B_i, gains K_i), with the observer's sub-step `dt` (`dt = 0`: the limit of small
-/// sub-steps). `None` if it is stable on the whole grid 1e-5 .. 1 s; `Some(0.0)` if it is not
-/// stable even at h = 1e-5 (the vertex loop itself is not stable).
+/// (plant A_i, B_i, gains K_i), with the observer's sub-step `dt` (`dt <= 0`: the limit of
+/// small sub-steps). `None` if it is stable on the whole grid 1e-5 .. 1 s; `Some(0.0)` if it is
+/// not stable even at h = 1e-5 (the vertex loop itself is not stable).
+///
+/// For design.json (`report.certificate.validity.h_max`): the exported gains G1, K_i and the
+/// controller FMU's default sub-step `ts_model::runtime::observer::DEFAULT_DT`.
 ///
 /// The scan is a log grid of [`POINTS_PER_DECADE`] points per decade from [`H_MIN`] to
 /// [`H_MAX`]; the first crossing is bisected to a relative width of 1e-9.
@@ -121,6 +124,7 @@ pub fn spectral_radius(
     h: f64,
     coupling: Coupling,
 ) -> f64 {
+    assert_eq!(k.len(), model.s(), "one gain K_i per rule");
     let mut worst = 0.0f64;
     for (i, rule) in model.rules.iter().enumerate() {
         let m = one_step_map(&rule.a, &rule.b, &model.c, tr, g1, &k[i], dt, h, coupling);

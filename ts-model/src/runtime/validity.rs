@@ -46,7 +46,8 @@ impl Validity {
             None => out = Some(msg),
         };
         if let (false, Some(h_max)) = (self.warned_h, self.h_max) {
-            if h > h_max {
+            // A master's grid t_k = k h gives steps t_{k+1} - t_k a few ulps off h: tolerated.
+            if h > h_max * (1.0 + 1e-9) {
                 self.warned_h = true;
                 add(format!(
                     "communication step h = {h} exceeds h_max = {h_max} of design.json \

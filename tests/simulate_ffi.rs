@@ -360,12 +360,23 @@ fn a_warning_status_is_printed_and_the_run_goes_on() {
     let out = Command::new(env!("CARGO_BIN_EXE_tsfmu"))
         .arg("simulate")
         .args([c, p])
-        .args(["--step", "0.1", "--stop", "1", "--quiet", "--set-plant", "warn_at=0.45"])
+        .args([
+            "--step",
+            "0.1",
+            "--stop",
+            "1",
+            "--quiet",
+            "--set-plant",
+            "warn_at=0.45",
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("tsfmu: warning: ")).collect();
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("tsfmu: warning: "))
+        .collect();
     assert_eq!(lines.len(), 5, "{err}");
     assert!(
         lines[0].contains("plant FMU") && lines[0].contains("fixture plant warns at t = 0.5"),

@@ -16,13 +16,18 @@ fn tsfmu(args: &[&std::ffi::OsStr]) -> Output {
 fn export(tag: &str, design: Option<&Path>) -> (PathBuf, PathBuf) {
     let dir = std::env::temp_dir().join(format!("tsfmu-warn-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut args: Vec<&std::ffi::OsStr> = vec!["export".as_ref(), "--out".as_ref(), dir.as_os_str()];
+    let mut args: Vec<&std::ffi::OsStr> =
+        vec!["export".as_ref(), "--out".as_ref(), dir.as_os_str()];
     if let Some(d) = design {
         args.push("--design".as_ref());
         args.push(d.as_os_str());
     }
     let out = tsfmu(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     (dir.join("controller.fmu"), dir.join("plant.fmu"))
 }
 
@@ -57,8 +62,14 @@ fn fig1_run_prints_no_warning_and_leaving_the_region_prints_one_per_fmu() {
     let plant: Vec<_> = w.iter().filter(|l| l.contains("plant FMU")).collect();
     let ctrl: Vec<_> = w.iter().filter(|l| l.contains("controller FMU")).collect();
     assert_eq!((plant.len(), ctrl.len()), (1, 1), "{w:?}");
-    assert!(plant[0].contains("x[2] = ") && plant[0].contains("region"), "{w:?}");
-    assert!(ctrl[0].contains("x_hat[2] = ") && ctrl[0].contains("region"), "{w:?}");
+    assert!(
+        plant[0].contains("x[2] = ") && plant[0].contains("region"),
+        "{w:?}"
+    );
+    assert!(
+        ctrl[0].contains("x_hat[2] = ") && ctrl[0].contains("region"),
+        "{w:?}"
+    );
 }
 
 #[test]
@@ -72,11 +83,16 @@ fn a_step_beyond_h_max_prints_one_warning() {
     let path = dir.join("design.json");
     std::fs::write(&path, controller_model::design_json(&design)).unwrap();
     let fmus = export("h-max", Some(&path));
-    assert_eq!(simulate(&fmus, &["--step", "0.05", "--stop", "2"]), Vec::<String>::new());
+    assert_eq!(
+        simulate(&fmus, &["--step", "0.05", "--stop", "2"]),
+        Vec::<String>::new()
+    );
     let w = simulate(&fmus, &["--step", "0.06", "--stop", "2"]);
     assert_eq!(w.len(), 1, "{w:?}");
     assert!(
-        w[0].contains("controller FMU") && w[0].contains("h = 0.06") && w[0].contains("h_max = 0.05"),
+        w[0].contains("controller FMU")
+            && w[0].contains("h = 0.06")
+            && w[0].contains("h_max = 0.05"),
         "{w:?}"
     );
 }

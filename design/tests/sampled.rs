@@ -3,7 +3,9 @@
 //! compared with simulations of the nonlinear loop.
 
 use nalgebra::{DMatrix, DVector};
-use ts_design::sampled::{self, h_max, h_max_coupled, one_step_map, radius, spectral_radius, Coupling};
+use ts_design::sampled::{
+    self, h_max, h_max_coupled, one_step_map, radius, spectral_radius, Coupling,
+};
 use ts_design::{design, DesignOptions, Transform};
 use ts_model::design_file::ControllerGains;
 use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};
@@ -110,7 +112,11 @@ fn jacobi(m: &TsModel, g: &ControllerGains, h: f64, t_end: f64, c: f64) -> Run {
 
 /// The linearisation at the origin of the paper's loop: memberships h(0) = (1/2, 1/2), so
 /// A(0) = (A_1 + A_2) / 2 with xi = c x2 = c y added (R c C), B(0), K(0) the means.
-fn origin_map(m: &TsModel, k: &[DMatrix<f64>], c: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+fn origin_map(
+    m: &TsModel,
+    k: &[DMatrix<f64>],
+    c: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let a = (&m.rules[0].a + &m.rules[1].a) / 2.0 + &m.r * c * &m.c;
     let b = (&m.rules[0].b + &m.rules[1].b) / 2.0;
     let kk = (&k[0] + &k[1]) / 2.0;
@@ -118,7 +124,14 @@ fn origin_map(m: &TsModel, k: &[DMatrix<f64>], c: f64) -> (DMatrix<f64>, DMatrix
 }
 
 /// First h on a fine grid where the origin's one-step map has spectral radius >= 1.
-fn origin_crossing(m: &TsModel, tr: &Transform, g1: &DMatrix<f64>, k: &[DMatrix<f64>], c: f64, coupling: Coupling) -> f64 {
+fn origin_crossing(
+    m: &TsModel,
+    tr: &Transform,
+    g1: &DMatrix<f64>,
+    k: &[DMatrix<f64>],
+    c: f64,
+    coupling: Coupling,
+) -> f64 {
     let (a, b, kk) = origin_map(m, k, c);
     let mut h = 1e-3;
     while h < 2.0 {
@@ -160,11 +173,18 @@ fn paper_h_max() {
             eprintln!("{name} {coupling:?}: h_max = {h} (dt = 1e-4), {h0} (dt -> 0)");
             // The bisection brackets a crossing of the spectral radius through 1.
             let rho = |h| spectral_radius(&m, &tr, &g1, &k, DT, h, coupling);
-            assert!(rho(h * (1.0 - 1e-6)) < 1.0 && rho(h * (1.0 + 1e-6)) >= 1.0, "{name}");
+            assert!(
+                rho(h * (1.0 - 1e-6)) < 1.0 && rho(h * (1.0 + 1e-6)) >= 1.0,
+                "{name}"
+            );
             // Stable on the whole grid below it.
             for j in 0..=100 {
                 let hj = sampled::H_MIN * (h / sampled::H_MIN).powf(j as f64 / 101.0);
-                assert!(rho(hj) < 1.0, "{name} {coupling:?} h = {hj}: rho = {}", rho(hj));
+                assert!(
+                    rho(hj) < 1.0,
+                    "{name} {coupling:?} h = {hj}: rho = {}",
+                    rho(hj)
+                );
             }
             assert!(((h - h0) / h).abs() < 1e-4, "dt -> 0: {h0} vs {h}");
         }
@@ -217,7 +237,11 @@ fn one_rule_text(f1: &str, f2: &str, a: &str) -> String {
 /// a small start: the states at the communication points are M^k s_0.
 #[test]
 fn the_map_is_what_the_runtime_does() {
-    let text = one_rule_text("-x1 + 2 * x2", "x1 + 4 * x2 + u", "[[-1.0, 2.0], [1.0, 4.0]]");
+    let text = one_rule_text(
+        "-x1 + 2 * x2",
+        "x1 + 4 * x2 + u",
+        "[[-1.0, 2.0], [1.0, 4.0]]",
+    );
     let m = ts_model::file::parse_model(&text, "one_rule.toml").unwrap();
     let tr = transform(&m);
     let g = ControllerGains {
@@ -235,7 +259,17 @@ fn the_map_is_what_the_runtime_does() {
         let n = (1.0 / h).round() as usize;
         let scale = |v: &DVector<f64>| v.amax().max(1e-300);
         // Gauss-Seidel.
-        let map = one_step_map(&m.rules[0].a, &m.rules[0].b, &m.c, &tr, &g1, &k[0], DT, h, Coupling::GaussSeidel);
+        let map = one_step_map(
+            &m.rules[0].a,
+            &m.rules[0].b,
+            &m.c,
+            &tr,
+            &g1,
+            &k[0],
+            DT,
+            h,
+            Coupling::GaussSeidel,
+        );
         let states = gauss_seidel_states(&m, &g, h, n, 0.0, &x0, &x_hat0).unwrap();
         let mut s = s0.clone();
         let mut worst = 0.0f64;
@@ -247,7 +281,17 @@ fn the_map_is_what_the_runtime_does() {
         eprintln!("h = {h}: Gauss-Seidel runtime vs map: {worst:.2e} (relative, {n} steps)");
         assert!(worst < 1e-8, "h = {h}: {worst}");
         // Jacobi: the monolithic closed loop.
-        let map = one_step_map(&m.rules[0].a, &m.rules[0].b, &m.c, &tr, &g1, &k[0], DT, h, Coupling::Jacobi);
+        let map = one_step_map(
+            &m.rules[0].a,
+            &m.rules[0].b,
+            &m.c,
+            &tr,
+            &g1,
+            &k[0],
+            DT,
+            h,
+            Coupling::Jacobi,
+        );
         let opts = SimOptions {
             h,
             t_end: n as f64 * h,

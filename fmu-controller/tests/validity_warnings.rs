@@ -148,8 +148,14 @@ fn x_hat_leaving_the_region_warns_once() {
         statuses.push(f.step(t, h));
         t += h;
     }
-    let first = statuses.iter().position(|s| *s == WARNING).expect("a warning");
-    assert!(statuses.iter().enumerate().all(|(k, s)| *s == if k == first { WARNING } else { OK }));
+    let first = statuses
+        .iter()
+        .position(|s| *s == WARNING)
+        .expect("a warning");
+    assert!(statuses
+        .iter()
+        .enumerate()
+        .all(|(k, s)| *s == if k == first { WARNING } else { OK }));
     eprintln!("x_hat2 left [-2, 2] after {} steps of 1 ms", first + 1);
     let w = warnings(&f);
     assert_eq!(w.len(), 1, "{w:?}");

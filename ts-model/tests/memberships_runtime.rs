@@ -31,10 +31,7 @@ fn extrapolating() -> TsModel {
 
 /// The same memberships clamped in the file itself.
 fn clamped_in_file() -> TsModel {
-    linear_model(
-        "min(max((z + 1) / 2, 0), 1)",
-        "min(max((1 - z) / 2, 0), 1)",
-    )
+    linear_model("min(max((z + 1) / 2, 0), 1)", "min(max((1 - z) / 2, 0), 1)")
 }
 
 fn in_simplex(h: &[f64]) -> bool {
@@ -56,7 +53,10 @@ fn the_rule() {
     assert_eq!(h, [0.5, 0.0, 0.5]);
     let mut h = [0.2, 0.2, 0.1];
     normalize_memberships(&mut h).unwrap();
-    assert!((h[0] - 0.4).abs() < 1e-16 && (h[2] - 0.2).abs() < 1e-16, "{h:?}");
+    assert!(
+        (h[0] - 0.4).abs() < 1e-16 && (h[2] - 0.2).abs() < 1e-16,
+        "{h:?}"
+    );
     // All clamped to 0: uniform.
     let mut h = [-1.0, -0.0, -3.0, 0.0];
     normalize_memberships(&mut h).unwrap();
@@ -112,7 +112,11 @@ fn extrapolating_memberships_act_as_clamped_ones() {
         let (mut xa, mut xb) = (x_hat, x_hat);
         a.step(&mut xa, &y, &ua, 1e-3).unwrap();
         b.step(&mut xb, &y, &ub, 1e-3).unwrap();
-        assert_eq!(xa.map(f64::to_bits), xb.map(f64::to_bits), "x_hat at y = {y:?}");
+        assert_eq!(
+            xa.map(f64::to_bits),
+            xb.map(f64::to_bits),
+            "x_hat at y = {y:?}"
+        );
     }
     assert_eq!(outside, 64, "premises outside [-1, 1] tested");
 }
@@ -129,7 +133,11 @@ fn psi_uses_the_clamped_weights() {
         assert!(in_simplex(&ha));
         let mut raw = [0.0; 2];
         ma.memberships_into(&[z], &mut raw);
-        assert_eq!(raw, [(z + 1.0) / 2.0, (1.0 - z) / 2.0], "raw values stay available");
+        assert_eq!(
+            raw,
+            [(z + 1.0) / 2.0, (1.0 - z) / 2.0],
+            "raw values stay available"
+        );
     }
     // A non-finite raw membership makes the weights NaN (so psi is NaN and reported).
     let text = ts_model::PAPER_EXAMPLE_TOML.replace(
@@ -159,7 +167,9 @@ fn closed_loop_outside_the_region_equals_the_clamped_one() {
     assert_eq!(bits(&ta.x_hat), bits(&tb.x_hat));
     assert_eq!(bits(&ta.u), bits(&tb.u));
     // It did leave [-1, 1] in x2 (and x_hat2 follows y), and it converged.
-    let max_x2 = (0..ta.len()).map(|k| ta.x_at(k)[1].abs()).fold(0.0, f64::max);
+    let max_x2 = (0..ta.len())
+        .map(|k| ta.x_at(k)[1].abs())
+        .fold(0.0, f64::max);
     assert!(max_x2 > 1.5, "{max_x2}");
     let last = ta.x_at(ta.len() - 1);
     assert!(last.iter().all(|v| v.abs() < 1e-3), "{last:?}");
@@ -169,7 +179,8 @@ fn closed_loop_outside_the_region_equals_the_clamped_one() {
 #[test]
 fn three_rules_are_renormalised() {
     // On z in [-0.25, 0.25]: (z + 1/4) + (1/2 - 2 z) + (z + 1/4) = 1, each in [0, 1].
-    let rule = |a: &str, b: &str, m: &str| format!("[[rules]]\nA = {a}\nB = {b}\nmembership = \"{m}\"\n");
+    let rule =
+        |a: &str, b: &str, m: &str| format!("[[rules]]\nA = {a}\nB = {b}\nmembership = \"{m}\"\n");
     let text = ts_model::PAPER_EXAMPLE_TOML;
     let start = text.find("[[rules]]").unwrap();
     let end = text.find("[plant]").unwrap();
@@ -179,8 +190,10 @@ fn three_rules_are_renormalised() {
         rule("[[-1.0, 1.5], [1.5, 6.0]]", "[[0.0], [2.0]]", "z + 0.25"),
     ]
     .join("\n");
-    let text = format!("{}{rules}\n{}", &text[..start], &text[end..])
-        .replace("x = [[-2.0, 2.0], [-2.0, 2.0]]", "x = [[-2.0, 2.0], [-0.25, 0.25]]");
+    let text = format!("{}{rules}\n{}", &text[..start], &text[end..]).replace(
+        "x = [[-2.0, 2.0], [-2.0, 2.0]]",
+        "x = [[-2.0, 2.0], [-0.25, 0.25]]",
+    );
     // No [published] K for three rules: drop it, give the gains here.
     let text = text[..text.find("[published]").unwrap()].to_string()
         + &text[text.find("[region]").unwrap()..];
@@ -208,7 +221,11 @@ fn three_rules_are_renormalised() {
         let expected: f64 = -(0..3)
             .map(|i| h[i] * (k[i][0] * x_hat[0] + k[i][1] * x_hat[1]))
             .sum::<f64>();
-        assert!((u[0] - expected).abs() < 1e-14, "z = {z}: {} vs {expected}", u[0]);
+        assert!(
+            (u[0] - expected).abs() < 1e-14,
+            "z = {z}: {} vs {expected}",
+            u[0]
+        );
     }
 }
 
@@ -235,7 +252,14 @@ fn paper_memberships_unchanged() {
     let mut u = [7.0];
     let err = oc.control(&[-4.0], &[0.1, 0.1], &mut u).unwrap_err();
     assert!(
-        matches!(err, StepError::NonFinite { quantity: "h (memberships)", index: 0, .. }),
+        matches!(
+            err,
+            StepError::NonFinite {
+                quantity: "h (memberships)",
+                index: 0,
+                ..
+            }
+        ),
         "{err}"
     );
     assert_eq!(u, [7.0]);

@@ -61,7 +61,11 @@ impl ObserverController {
             u_new: vec![0.0; l.nu],
             e_new: vec![0.0; l.ny],
             validity: Validity::new(
-                model.region.as_ref().map(|r| r.x.clone()).unwrap_or_default(),
+                model
+                    .region
+                    .as_ref()
+                    .map(|r| r.x.clone())
+                    .unwrap_or_default(),
                 data.design.h_max(),
             ),
         })

@@ -40,7 +40,11 @@ impl Plant {
             u: vec![0.0; l.nu],
             y: vec![0.0; l.ny],
             validity: Validity::new(
-                model.region.as_ref().map(|r| r.x.clone()).unwrap_or_default(),
+                model
+                    .region
+                    .as_ref()
+                    .map(|r| r.x.clone())
+                    .unwrap_or_default(),
                 None,
             ),
         })

@@ -128,7 +128,8 @@ class Psi:
                 Be = sp.Matrix(model.nx, model.nu, lambda i, j: exact(Bi[i, j]))
                 rhs += hi * (Ae * x + (Be * u if model.nu else sp.zeros(model.nx, 1)))
             psi = [sp.expand(fk - rk) for fk, rk in zip(model.f, rhs)]
-            psi = [p if p == 0 else sp.simplify(p) for p in psi]
+            # no sp.simplify here: on large nonzero expressions it can take minutes; expand is
+            # canonical for the polynomials in sin/tanh/... atoms of sector-nonlinearity models
             self.expr = psi
             self.zero = all(p == 0 for p in psi)
 

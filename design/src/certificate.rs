@@ -40,8 +40,12 @@ pub struct Validity {
     /// Semi-axes `sqrt(c lambda_k(H))` of the x-section `x' H^-1 x <= c`, and their directions.
     pub semi_axes: Vec<f64>,
     pub axes: Vec<Vec<f64>>,
-    /// Largest communication step with a stable sampled loop at every vertex (None: not computed).
+    /// Largest communication step with a stable sampled loop at every vertex i (A_i, B_i, K_i),
+    /// Gauss-Seidel coupling (the built-in master's); None: stable up to 1 s, or not computed.
     pub h_max: Option<f64>,
+    /// The same with Jacobi coupling (fmpy's SSP master, OMSimulator).
+    pub h_max_jacobi: Option<f64>,
+    pub h_max_computed: bool,
     pub notes: Vec<String>,
 }
 
@@ -74,6 +78,7 @@ impl Certificate {
         ctrl: &ControllerResult,
         bounds: &BoundsReport,
         failures: &[String],
+        h_max: Option<(Option<f64>, Option<f64>)>,
     ) -> Certificate {
         let s = model.s();
         let mut conditions = obs.checks.clone();
@@ -122,7 +127,15 @@ impl Certificate {
             _ => None,
         };
         let validity = match (h, &pv) {
-            (Some(h), Some(pv)) => Some(validity(model, tr, od, h, pv, &ctrl.k)),
+            (Some(h), Some(pv)) => {
+                let mut v = validity(model, tr, od, h, pv, &ctrl.k);
+                if let Some((gs, jac)) = h_max {
+                    v.h_max = gs;
+                    v.h_max_jacobi = jac;
+                    v.h_max_computed = true;
+                }
+                Some(v)
+            }
             _ => None,
         };
         let mut c = Certificate {
@@ -312,6 +325,8 @@ fn validity(
         semi_axes,
         axes,
         h_max: None,
+        h_max_jacobi: None,
+        h_max_computed: false,
         notes,
     }
 }

@@ -346,6 +346,17 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         _ => None,
     };
     let exported_ctrl = margin_verification.as_ref().unwrap_or(exported_ctrl);
+    // (c) of docs/certificate.md, section 5, for both coupling orders of the master.
+    let h_max = if exported_ctrl.k.len() == ns {
+        let dt = ts_model::runtime::observer::DEFAULT_DT;
+        let hm = |c| sampled::h_max_coupled(model, &tr, &exported_g.g1, &exported_ctrl.k, dt, c);
+        Some((
+            hm(sampled::Coupling::GaussSeidel),
+            hm(sampled::Coupling::Jacobi),
+        ))
+    } else {
+        None
+    };
     let certificate = certificate::Certificate::new(
         model,
         &tr,
@@ -354,6 +365,7 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         exported_ctrl,
         &bounds,
         &failures,
+        h_max,
     );
 
     let mut d = Design {

@@ -311,8 +311,14 @@ impl fmt::Display for Design {
                 "  region of attraction: V <= {:.4e} (limited by {}); x semi-axes {:?}",
                 v.level, v.level_limited_by, v.semi_axes
             )?;
-            if let Some(hm) = v.h_max {
-                writeln!(f, "  sampled loop stable at every vertex for h < {hm:.4e} s")?;
+            if v.h_max_computed {
+                let show = |h: Option<f64>| h.map_or("1 s (the whole scan)".to_string(), |h| format!("{h:.4e} s"));
+                writeln!(
+                    f,
+                    "  sampled loop stable at every vertex for h < {} (Gauss-Seidel), {} (Jacobi)",
+                    show(v.h_max),
+                    show(v.h_max_jacobi)
+                )?;
             }
         }
         for x in &self.failures {

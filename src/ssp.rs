@@ -23,8 +23,13 @@ use std::io::{Cursor, Read};
 const NS: &str = concat!(
     r#"xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" "#,
     r#"xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" "#,
-    r#"xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues""#
+    r#"xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" "#,
+    r#"xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd""#
 );
+
+/// Communication step written into the OMSimulator annotation when the controller FMU has no
+/// DefaultExperiment stepSize (the built-in master's default).
+const DEFAULT_STEP: f64 = 1e-3;
 
 /// A parameter's value as bound in the SSD (the FMU's type).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -227,7 +232,22 @@ fn system_structure(ctrl: &Component, plant: &Component) -> Result<String> {
              endElement=\"{to}\" endConnector=\"{n}\"/>"
         )?;
     }
-    s.push_str("    </ssd:Connections>\n  </ssd:System>\n");
+    s.push_str("    </ssd:Connections>\n");
+    // OMSimulator takes the system's master algorithm and communication step from its vendor
+    // annotation (legal SSP 1.0: ssc:Annotation of any type, last child of ssd:System); without
+    // it the SSD does not load there. "oms-ma" is its fixed-step master (Jacobi coupling).
+    let h = ctrl.experiment.and_then(|e| e.2).unwrap_or(DEFAULT_STEP);
+    writeln!(
+        s,
+        "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        \
+         <oms:Annotations>\n          <oms:SimulationInformation>\n            \
+         <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{}\" \
+         absoluteTolerance=\"0.0001\" relativeTolerance=\"0.0001\"/>\n          \
+         </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    \
+         </ssd:Annotations>",
+        format_f64(h)
+    )?;
+    s.push_str("  </ssd:System>\n");
     if let Some((start, stop, _)) = ctrl.experiment {
         writeln!(
             s,
@@ -374,6 +394,18 @@ mod tests {
         assert!(ssd.contains(r#"<ssv:Parameter name="c"><ssv:Real value="0.5"/>"#));
         assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="10.0"/>"#));
         assert!(ssd.contains("at h = 0.001 s"));
+        // OMSimulator's vendor annotation carries the master and the step.
+        assert!(ssd.contains(r#"<ssc:Annotation type="org.openmodelica">"#), "{ssd}");
+        assert!(
+            ssd.contains(r#"<oms:FixedStepMaster description="oms-ma" stepSize="0.001" "#),
+            "{ssd}"
+        );
+        let annotations = ssd.find("<ssd:Annotations>").unwrap();
+        assert!(
+            ssd.find("</ssd:Connections>").unwrap() < annotations
+                && annotations < ssd.find("</ssd:System>").unwrap(),
+            "the annotation is the last child of ssd:System (SSP 1.0 schema order)"
+        );
 
         let z = zip::ZipArchive::new(Cursor::new(&ssp[..])).unwrap();
         let mut names: Vec<String> = z.file_names().map(|n| n.unwrap().to_string()).collect();

@@ -19,7 +19,9 @@ pub(crate) type LoggerFn = unsafe extern "C" fn(
 const EVENTS: u32 = 1;
 const WARNING: u32 = 2;
 const DISCARD: u32 = 4;
-const ALL: u32 = EVENTS | WARNING | DISCARD;
+const ERROR: u32 = 8;
+const FATAL: u32 = 16;
+const ALL: u32 = EVENTS | WARNING | DISCARD | ERROR | FATAL;
 
 pub(crate) struct Host {
     pub name: CString,
@@ -33,8 +35,8 @@ fn category_bits(name: &str) -> Option<u32> {
         "logEvents" => Some(EVENTS),
         "logStatusWarning" => Some(WARNING),
         "logStatusDiscard" => Some(DISCARD),
-        // Errors are always logged; the categories exist so that hosts may name them.
-        "logStatusError" | "logStatusFatal" => Some(0),
+        "logStatusError" => Some(ERROR),
+        "logStatusFatal" => Some(FATAL),
         "logAll" => Some(ALL),
         _ => None,
     }
@@ -71,9 +73,10 @@ impl Host {
         logger: LoggerFn,
         logging_on: bool,
     ) -> Host {
-        // Warnings and discards are on by default, like errors: a host that turned debug logging
-        // off still hears why a call did not return fmi2OK.
-        let flags = if logging_on { ALL } else { WARNING | DISCARD };
+        // FMI 2.0 (2.1.5): loggingOn = fmi2True enables every category, fmi2False none; the host
+        // then enables the ones it wants with fmi2SetDebugLogging. Nothing is logged through a
+        // category that is off, errors included (they go through logStatusError/logStatusFatal).
+        let flags = if logging_on { ALL } else { 0 };
         Host {
             name,
             env,
@@ -82,15 +85,16 @@ impl Host {
         }
     }
 
-    /// Logs unless the message's category is off; Error and Fatal are always logged.
+    /// Logs unless the message's category (`Status::category`) is off.
     pub fn log(&self, status: Status, message: &str) {
         let bit = match status {
             Status::Ok => EVENTS,
             Status::Warning => WARNING,
             Status::Discard => DISCARD,
-            Status::Error | Status::Fatal => 0,
+            Status::Error => ERROR,
+            Status::Fatal => FATAL,
         };
-        if bit != 0 && self.flags.load(Ordering::Relaxed) & bit == 0 {
+        if self.flags.load(Ordering::Relaxed) & bit == 0 {
             return;
         }
         // SAFETY: the logger was checked non-null at fmi2Instantiate; the name lives in self.

@@ -131,6 +131,18 @@ unsafe fn instantiate_checked<M: Model>(
         }
     };
     if model.guid() != given_guid {
+        if path.is_none() {
+            // Without a resource location the model is the built-in default, which is not the
+            // FMU whose modelDescription.xml the host read when its GUID differs.
+            return fail(
+                name,
+                format!(
+                    "fmuResourceLocation is {}: the FMU with GUID {given_guid} reads its model and design from the resources folder of the .fmu, and without it only the built-in default (GUID {}) can be instantiated; pass the URI of the unpacked FMU's resources folder",
+                    if resources.is_null() { "NULL" } else { "empty" },
+                    model.guid()
+                ),
+            );
+        }
         return fail(name, format!("wrong GUID {given_guid}: this FMU has {} (modelDescription.xml and binary differ?)", model.guid()));
     }
     if let Err(e) = model_description::validate_variables(model.variables()) {
@@ -810,15 +822,21 @@ fn kind_name(kind: sys::fmi2StatusKind) -> String {
         sys::fmi2StatusKind_fmi2PendingStatus => "fmi2PendingStatus".into(),
         sys::fmi2StatusKind_fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime".into(),
         sys::fmi2StatusKind_fmi2Terminated => "fmi2Terminated".into(),
-        k => format!("status kind {k}"),
+        k => format!("{k} (unknown)"),
     }
 }
 
+/// FMI 2.0.4 (4.2.3): a status the slave cannot provide is fmi2Discard, no effect; the message
+/// names the kind asked for (the call wrapper prefixes the function's name).
 fn unsupported_kind(kind: sys::fmi2StatusKind) -> CallResult {
-    Err(bad(format!(
-        "{} is not available here (fmi2DoStep never returns fmi2Pending; use fmi2GetRealStatus(fmi2LastSuccessfulTime) or fmi2GetBooleanStatus(fmi2Terminated))",
-        kind_name(kind)
-    )))
+    Err(crate::instance::Fail {
+        status: Status::Discard,
+        message: format!(
+            "status kind {} is not provided (fmi2DoStep never returns fmi2Pending; provided: fmi2GetRealStatus(fmi2LastSuccessfulTime), fmi2GetBooleanStatus(fmi2Terminated))",
+            kind_name(kind)
+        ),
+        to_error_state: false,
+    })
 }
 
 /// # Safety

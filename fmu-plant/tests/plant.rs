@@ -175,7 +175,7 @@ fn non_finite_and_huge_inputs_leave_the_state_at_its_last_good_value() {
     assert_eq!(f.set_reals(&[l.u], &[f64::NAN]), ERROR);
     assert_eq!(f.set_reals(&[l.u], &[f64::INFINITY]), ERROR);
     assert_eq!(f.reals(&[l.u]), [u_at(9.0 * H)]);
-    assert_eq!(f.set_reals(&[l.u], &[1e300]), OK);
+    assert_eq!(f.set_reals(&[l.u], &[f64::MAX]), OK);
     assert_eq!(f.step(10.0 * H, H), DISCARD);
     let msg = f.last_message();
     assert!(msg.contains("plant (1)"), "{msg}");

@@ -17,11 +17,11 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ),
     (
         "logStatusError",
-        "Messages of calls returning fmi2Error (always logged)",
+        "Messages of calls returning fmi2Error",
     ),
     (
         "logStatusFatal",
-        "Messages of calls returning fmi2Fatal (always logged)",
+        "Messages of calls returning fmi2Fatal",
     ),
     ("logAll", "All of the above"),
 ];

@@ -74,7 +74,7 @@ def bring(fmu, state):
         assert i.step(H) == OK, i.messages
         if state == "failed":
             ins = fmu.real_inputs()
-            assert i.set_reals(ins, [1e300] * len(ins)) == OK
+            assert i.set_reals(ins, [sys.float_info.max] * len(ins)) == OK
             assert i.step(H) == DISCARD, i.messages
         elif state == "terminated":
             assert fmu.f["fmi2Terminate"](i.c) == OK

@@ -48,6 +48,16 @@ pub enum StepError {
     },
 }
 
+impl StepError {
+    /// Whether the same step from the same state could still succeed when shortened (too many
+    /// sub-steps for one communication step). A non-finite or diverging state cannot be
+    /// continued with the inputs held: FMUs report such a step as unrecoverable
+    /// (fmi2Terminated = true), the master can still restore an earlier FMU state.
+    pub fn shorter_step_may_succeed(&self) -> bool {
+        matches!(self, StepError::TooManySubsteps { .. } | StepError::BadStep(_))
+    }
+}
+
 /// First non-finite entry of `v`, as an error naming `quantity`.
 pub(crate) fn check_finite(quantity: &'static str, v: &[f64]) -> Result<(), StepError> {
     match v.iter().position(|x| !x.is_finite()) {

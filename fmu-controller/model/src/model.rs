@@ -158,7 +158,7 @@ impl Model for ObserverController {
         self.u.copy_from_slice(v.reals(l.u, l.nu));
         let discard = |what: &str, e: StepError| StepOutcome::Discard {
             reason: format!("{what}: {e}; x_hat and the outputs keep their values at t = {t}"),
-            terminate: false,
+            terminate: !e.shorter_step_may_succeed(),
         };
         if let Err(e) = self.oc.step(&mut self.x_hat, &self.y, &self.u, h) {
             return Ok(discard("observer (31)", e));

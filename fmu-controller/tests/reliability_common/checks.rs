@@ -50,7 +50,8 @@ pub struct FaultTally {
 }
 
 /// After fmi2Discard: a Discard message, LastSuccessfulTime = the failed step's start, outputs
-/// unchanged and finite, not terminated, and the master can restore `saved` and go on.
+/// unchanged and finite, terminated unless a shorter step may succeed, and the master can
+/// restore `saved` and go on.
 fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, what: &str) {
     let discards = i.texts(DISCARD);
     assert!(
@@ -69,7 +70,14 @@ fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, 
     let s = unsafe {
         (i.api.get_boolean_status.unwrap())(i.c, fmi2StatusKind_fmi2Terminated, &mut term)
     };
-    assert_eq!((s, term), (OK, 0), "{what}: a discarded step is retryable");
+    // A non-finite state cannot go on with the inputs held: terminated; a step with too many
+    // sub-steps may be retried shorter: not terminated. Restoring a state works either way.
+    let retry_shorter = discards.iter().any(|m| m.contains("sub-steps"));
+    assert_eq!(
+        (s, term),
+        (OK, if retry_shorter { 0 } else { 1 }),
+        "{what}: fmi2Terminated after {discards:?}"
+    );
     assert_eq!(
         i.set_state(saved),
         OK,

@@ -132,7 +132,7 @@ pub fn bring(t: &Target, state: &str) -> Option<Inst> {
             match state {
                 "failed" => {
                     let ins = t.real_inputs();
-                    assert_eq!(i.set_reals(&ins, &vec![1e300; ins.len()]), OK);
+                    assert_eq!(i.set_reals(&ins, &vec![f64::MAX; ins.len()]), OK);
                     assert_eq!(i.step(H), DISCARD, "{:?}", i.messages());
                 }
                 "terminated" => assert_eq!(i.terminate(), OK),

@@ -84,8 +84,9 @@ impl Model for Plant {
         Ok(())
     }
 
-    /// RK4 over [t, t + h] with the current u held; a step that would leave the finite range
-    /// (or pass the runtime's divergence limit) is discarded and x keeps its value.
+    /// RK4 over [t, t + h] with the current u held; a step that would leave the finite range is
+    /// discarded and x keeps its value. That is unrecoverable (fmi2Terminated = true): only
+    /// restoring an earlier FMU state goes on; a step needing too many sub-steps is not.
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         let l = self.l;
         self.x.copy_from_slice(v.reals(l.x, l.nx));
@@ -93,7 +94,7 @@ impl Model for Plant {
         if let Err(e) = self.plant.step(&mut self.x, &self.u, h) {
             return Ok(StepOutcome::Discard {
                 reason: format!("plant (1): {e}; x and y keep their values at t = {t}"),
-                terminate: false,
+                terminate: !e.shorter_step_may_succeed(),
             });
         }
         v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);

@@ -178,7 +178,10 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     let mut info = ModelInfo::new(format!("{}_plant", model.name), MODEL_IDENTIFIER);
     info.description = Some(format!(
         "Nonlinear plant x' = f(x, u) + R xi, y = C x (1) of the model {} ({}), integrated by \
-         classic RK4 with sub-step dt and u held over each communication step.",
+         classic RK4 with sub-step dt and u held over each communication step. Alone \
+         (without a stabilising controller) the plant may be unstable, as the paper's is: its \
+         state then grows without bound, and a step is discarded only when x would stop being \
+         finite.",
         model.name, model.description
     ));
     info.generation_tool = Some(format!("tsfmu {}", env!("CARGO_PKG_VERSION")));

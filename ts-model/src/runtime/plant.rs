@@ -40,7 +40,9 @@ pub struct Plant {
     param_names: Vec<String>,
     x0: Vec<f64>,
     dt: f64,
-    /// A step whose state reaches this norm is refused as diverging.
+    /// A step whose state reaches this norm is refused as diverging. Infinite by default: a
+    /// plant (often open-loop unstable) integrates as long as its state is finite, and only a
+    /// non-finite state is refused; set a finite limit to stop growth earlier.
     pub max_norm: f64,
     k1: Vec<f64>,
     k2: Vec<f64>,
@@ -158,7 +160,7 @@ impl Plant {
             param_names: p.parameters.iter().map(|(n, _)| n.clone()).collect(),
             x0: p.x0.clone(),
             dt: DEFAULT_DT,
-            max_norm: 1e10,
+            max_norm: f64::INFINITY,
             k1: vec![0.0; nx],
             k2: vec![0.0; nx],
             k3: vec![0.0; nx],

@@ -249,9 +249,13 @@ fn system_structure(ctrl: &Component, plant: &Component) -> Result<String> {
     )?;
     s.push_str("  </ssd:System>\n");
     if let Some((start, stop, _)) = ctrl.experiment {
+        // OMSimulator reads a DefaultExperiment without its annotation as deprecated content.
         writeln!(
             s,
-            "  <ssd:DefaultExperiment startTime=\"{}\" stopTime=\"{}\"/>",
+            "  <ssd:DefaultExperiment startTime=\"{}\" stopTime=\"{}\">\n    <ssd:Annotations>\n      \
+             <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
+             <oms:SimulationInformation loggingInterval=\"0\"/>\n        </oms:Annotations>\n      \
+             </ssc:Annotation>\n    </ssd:Annotations>\n  </ssd:DefaultExperiment>",
             format_f64(start),
             format_f64(stop)
         )?;
@@ -392,7 +396,7 @@ mod tests {
         assert!(ssd.contains(r#"<ssv:Parameter name="G1[2,1]"><ssv:Real value="11.5"/>"#));
         assert!(ssd.contains(r#"<ssv:Parameter name="injection"><ssv:Integer value="1"/>"#));
         assert!(ssd.contains(r#"<ssv:Parameter name="c"><ssv:Real value="0.5"/>"#));
-        assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="10.0"/>"#));
+        assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="10.0">"#));
         assert!(ssd.contains("at h = 0.001 s"));
         // OMSimulator's vendor annotation carries the master and the step.
         assert!(ssd.contains(r#"<ssc:Annotation type="org.openmodelica">"#), "{ssd}");

@@ -335,3 +335,44 @@ fn shipped_binaries_export_exactly_the_fmi2_functions_and_need_only_libc() {
         }
     }
 }
+
+/// Issue #10: the shipped binaries load on every glibc >= 2.17 (RHEL/Rocky 7-9, Ubuntu 20.04,
+/// Debian 11, ...): no versioned glibc symbol they import is newer than GLIBC_2.17, and their
+/// symbol table is stripped (the dynamic table keeps the 34 exports).
+#[test]
+fn shipped_binaries_need_no_glibc_above_2_17_and_are_stripped() {
+    let (a, _) = export("glibc", &[]);
+    let dir = temp("glibc-so");
+    for (fmu, so) in [
+        ("controller.fmu", "binaries/linux64/tsfmu_controller.so"),
+        ("plant.fmu", "binaries/linux64/tsfmu_plant.so"),
+    ] {
+        let path = dir.join(so.rsplit('/').next().unwrap());
+        std::fs::write(&path, entry(&a.join(fmu), so)).unwrap();
+        let objdump = tool("objdump", &["-T"], &path).expect("objdump (binutils)");
+        let mut versions: Vec<(u32, u32, String)> = objdump
+            .split_whitespace()
+            .filter_map(|w| w.trim_matches(|c| c == '(' || c == ')').strip_prefix("GLIBC_"))
+            .filter_map(|v| {
+                let mut it = v.split('.').map(|p| p.parse::<u32>().ok());
+                Some((it.next()??, it.next().flatten().unwrap_or(0), v.to_string()))
+            })
+            .collect();
+        versions.sort();
+        versions.dedup();
+        assert!(!versions.is_empty(), "{so}: no GLIBC_ symbol versions in\n{objdump}");
+        let newest = versions.last().unwrap();
+        assert!(
+            (newest.0, newest.1) <= (2, 17),
+            "{so} needs GLIBC_{} (all: {:?}); build with cargo-zigbuild and zig \
+             (scripts/setup.sh installs them; see build.rs)",
+            newest.2,
+            versions.iter().map(|v| &v.2).collect::<Vec<_>>()
+        );
+        let sections = tool("readelf", &["-S", "-W"], &path).expect("readelf (binutils)");
+        assert!(
+            !sections.contains(".symtab"),
+            "{so} still has a symbol table (.symtab)"
+        );
+    }
+}

@@ -465,3 +465,22 @@ macro_rules! export_fmi2 {
         }
     };
 }
+
+#[cfg(test)]
+mod exports_map {
+    /// fmi2/exports.map (the FMU crates' linker version script) lists exactly FUNCTION_NAMES.
+    #[test]
+    fn lists_exactly_the_34_functions() {
+        let map = include_str!("../exports.map");
+        let mut listed: Vec<&str> = map
+            .lines()
+            .map(|l| l.trim().trim_end_matches(';'))
+            .filter(|l| l.starts_with("fmi2"))
+            .collect();
+        listed.sort_unstable();
+        let mut names = super::FUNCTION_NAMES.to_vec();
+        names.sort_unstable();
+        assert_eq!(listed, names);
+        assert!(map.contains("local:\n    *;"), "everything else is local");
+    }
+}

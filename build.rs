@@ -44,6 +44,18 @@ fn main() {
         println!("cargo:rerun-if-changed={}", venv_zigbuild.display());
     }
 
+    // The commit time of the sources: the fixed generationDateAndTime of exported FMUs when
+    // SOURCE_DATE_EPOCH is not set (src/export.rs).
+    if let Ok(o) = Command::new("git")
+        .args(["log", "-1", "--format=%ct"])
+        .current_dir(&root)
+        .output()
+    {
+        let t = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        if o.status.success() && t.parse::<i64>().is_ok() {
+            println!("cargo:rustc-env=TSFMU_COMMIT_EPOCH={t}");
+        }
+    }
     let lib_dir = match env::var_os("TSFMU_FMU_DIR") {
         Some(dir) => PathBuf::from(dir),
         None => build_fmus(&root),

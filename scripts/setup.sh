@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what tsfmu needs on a fresh Debian bookworm machine, and only what is missing:
 # apt packages (BLAS/LAPACK for clarabel's SDP, libclang for fmi-sys' bindgen, a font for the plots)
-# and the Python venv (.venv) with fmpy and the other test tools pinned in tests/requirements.txt.
+# and the Python venv (.venv) with fmpy and the other test tools pinned in tests/requirements.txt,
+# among them cargo-zigbuild and zig (PyPI ziglang), which build.rs uses to link the FMU binaries
+# against glibc 2.17.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,4 +30,10 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   .venv/bin/python -m pip install -q --upgrade pip
   .venv/bin/python -m pip install -q -r "$req"
   echo "$want" > "$stamp"
+fi
+
+# build.rs links the FMU binaries with cargo-zigbuild against glibc 2.17; without it the FMUs
+# only load on this machine's glibc or newer.
+if ! { command -v cargo-zigbuild >/dev/null || [ -x .venv/bin/cargo-zigbuild ]; }; then
+  echo "setup: WARNING: cargo-zigbuild is missing: the FMU binaries will need this machine's glibc" >&2
 fi

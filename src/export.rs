@@ -197,6 +197,9 @@ fn package(
     resources: Vec<(&str, Vec<u8>)>,
     doc: String,
 ) -> Result<Vec<u8>> {
+    let mut info = info.clone();
+    info.generation_date_and_time = generation_date_and_time()?;
+    let info = &info;
     let xml = render(info, vars)
         .with_context(|| format!("rendering modelDescription.xml of {}", info.model_name))?;
     let file = |name: String, bytes: Vec<u8>| Entry {
@@ -217,6 +220,43 @@ fn package(
         entries.push(file(format!("resources/{name}"), bytes));
     }
     zip_bytes(entries)
+}
+
+/// `generationDateAndTime` from a fixed source, never the clock, so the same inputs give the same
+/// bytes: SOURCE_DATE_EPOCH (reproducible-builds.org) when set, else the commit time of the
+/// sources tsfmu was built from (build.rs), else none.
+fn generation_date_and_time() -> Result<Option<String>> {
+    let epoch = match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(v) => v.trim().parse::<i64>().ok().filter(|s| *s >= 0).with_context(|| {
+            format!("SOURCE_DATE_EPOCH = {v:?} is not a whole number of seconds since 1970")
+        })?,
+        Err(_) => match option_env!("TSFMU_COMMIT_EPOCH").and_then(|v| v.parse::<i64>().ok()) {
+            Some(s) => s,
+            None => return Ok(None),
+        },
+    };
+    Ok(Some(utc_date_time(epoch)))
+}
+
+/// Seconds since 1970-01-01 as "YYYY-MM-DDThh:mm:ssZ" (proleptic Gregorian, UTC).
+pub fn utc_date_time(epoch: i64) -> String {
+    let (days, secs) = (epoch.div_euclid(86_400), epoch.rem_euclid(86_400));
+    // Civil date from a day count (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
 }
 
 fn html(s: &str) -> String {
@@ -275,4 +315,15 @@ fn documentation(
     }
     s += "</table>\n</body>\n</html>\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_date_time_of_known_epochs() {
+        assert_eq!(super::utc_date_time(0), "1970-01-01T00:00:00Z");
+        assert_eq!(super::utc_date_time(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(super::utc_date_time(1_700_000_000), "2023-11-14T22:13:20Z");
+        assert_eq!(super::utc_date_time(4_107_542_399), "2100-02-28T23:59:59Z");
+    }
 }

@@ -94,8 +94,10 @@ def fmucheck(path, tmp_path, *extra):
     res, log = run([exe, "-h", h, "-s", stop, "-l", 3, *extra, "-o", out, "-t", tmp_path, path],
                    tmp_path)
     assert res.returncode == 0, f"fmuCheck exited with {res.returncode}:\n{log}"
-    assert "FMU check summary:" in log, log
-    assert "0 Warning(s) and 0 Error(s)" in log or "No warnings or errors" in log, log
+    summary = log[log.find("FMU check summary:"):]
+    assert summary, log
+    assert "FMU reported:\n\t0 warning(s) and error(s)" in summary, log
+    assert "Checker reported:\n\t0 Warning(s)\n\t0 Error(s)" in summary, log
     names, data = read_csv(out)
     assert data.shape[0] > 2 and np.isfinite(data).all(), f"fmuCheck output:\n{out.read_text()[:2000]}"
     assert abs(data[-1, 0] - stop) < 1e-9, f"the run stopped at {data[-1, 0]}, not {stop}"
@@ -148,7 +150,7 @@ def test_fmpy_validate_and_simulate_alone(fmu):
     assert abs(res["time"][-1] - stop) < 1e-9, f"{label}: stopped at {res['time'][-1]}"
     for name in res.dtype.names:
         assert np.isfinite(res[name]).all(), f"{label}: {name} not finite"
-    if label.endswith("plant"):
+    if label == "plant":
         # Alone (u = 0) the plant is open-loop unstable and integrates anyway: x grows by orders
         # of magnitude but stays finite (the paper's x reaches ~1e26 at t = 10 s).
         x = np.array([res[n] for n in res.dtype.names if n.startswith("x[")])
@@ -169,15 +171,27 @@ def omsimulator(path, tmp_path, stop, h):
     assert out.is_file(), f"OMSimulator wrote no result file:\n{log}"
     names, data = read_csv(out)
     assert np.isfinite(data).all() and abs(data[-1, 0] - stop) < 1e-9, log
-    return names, data, log
+    # OMSimulator writes each communication point twice (before and after the outputs are
+    # passed on through the connections): keep the last row of each time.
+    last = np.append(data[1:, 0] != data[:-1, 0], True)
+    return names, data[last], log
+
+
+# OMSimulator's own installation problem, not the SSP's: it looks for the SSP schema next to its
+# executable (oms/bin/schema), where this build has none, and says so once per run.
+SCHEMA_MISSING = "could not load the ssd schema file"
+
+
+def oms_warnings(log):
+    return [line for line in log.splitlines()
+            if line.startswith("warning:") and SCHEMA_MISSING not in line]
 
 
 def test_omsimulator_runs_each_fmu_alone(fmu, tmp_path):
     label, path = fmu
     _, stop, h = default_experiment(path)
     names, data, log = omsimulator(path, tmp_path, stop, h)
-    warnings = [line for line in log.splitlines() if line.startswith("warning:")]
-    assert warnings == [], log
+    assert oms_warnings(log) == [], log
 
 
 @pytest.mark.parametrize("pair", [p[1] for p in PAIRS], ids=[p[0] for p in PAIRS])
@@ -188,18 +202,22 @@ def test_omsimulator_runs_closed_loop_ssp_like_tsfmu_jacobi(pair, request, tmp_p
     ref_csv = tmp_path / "tsfmu.csv"
     tsfmu("simulate", "--controller", e.controller, "--plant", e.plant, "--step", h, "--stop", stop,
           "--coupling", "jacobi", "--csv", ref_csv)
+    assert oms_warnings(log) == [], log
     ref_names, ref = read_csv(ref_csv)
+    # tsfmu's columns t, x<i>, xh<i>, u or u<k>, as OMSimulator names them.
+    ssp_name = {f"x{i}": f"plant.x[{i}]" for i in range(1, 10)}
+    ssp_name.update({f"xh{i}": f"controller.x_hat[{i}]" for i in range(1, 10)})
+    ssp_name.update({f"u{k}": f"controller.u[{k}]" for k in range(1, 10)}, u="controller.u[1]")
     assert ref.shape[0] == data.shape[0], (ref.shape, data.shape)
     assert np.abs(ref[:, 0] - data[:, 0]).max() < 1e-9
     compared = []
     for col, name in enumerate(ref_names[1:], start=1):
-        # tsfmu names columns like "plant.x[1]"; OMSimulator "<system>.<component>.<variable>".
-        match = [i for i, n in enumerate(names) if n.endswith("." + name)]
+        match = [i for i, n in enumerate(names) if n.endswith("." + ssp_name[name])]
         if not match:
             continue
         diff = np.abs(data[:, match[0]] - ref[:, col]).max()
         compared.append((name, diff))
-    assert any(n.startswith("plant.x[") for n, _ in compared), (names, ref_names)
+    assert len(compared) == len(ref_names) - 1, (names, ref_names)
     worst = max(d for _, d in compared)
     print(f"OMSimulator vs tsfmu simulate --coupling jacobi ({pair}): max |diff| = {worst:.3e} "
           f"over {len(compared)} signals")

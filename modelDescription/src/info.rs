@@ -155,6 +155,10 @@ pub struct ModelInfo {
     pub author: Option<String>,
     pub version: Option<String>,
     pub generation_tool: Option<String>,
+    /// `generationDateAndTime` (xs:dateTime, e.g. "2026-01-02T03:04:05Z"). Not part of the GUID
+    /// (`model_guid` hashes what the binary renders, which has none); `tsfmu export` sets it
+    /// from a fixed source so that the same inputs give the same bytes.
+    pub generation_date_and_time: Option<String>,
     pub naming: NamingConvention,
     pub default_experiment: DefaultExperiment,
     pub log_categories: Vec<LogCategory>,
@@ -173,6 +177,7 @@ impl ModelInfo {
             author: None,
             version: None,
             generation_tool: None,
+            generation_date_and_time: None,
             naming: NamingConvention::Structured,
             default_experiment: DefaultExperiment::default(),
             log_categories: LOG_CATEGORIES

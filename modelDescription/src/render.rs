@@ -95,6 +95,10 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
         .opt_s("author", info.author.as_deref())
         .opt_s("version", info.version.as_deref())
         .opt_s("generationTool", info.generation_tool.as_deref())
+        .opt_s(
+            "generationDateAndTime",
+            info.generation_date_and_time.as_deref(),
+        )
         .s("variableNamingConvention", naming)
         .s("numberOfEventIndicators", "0");
     let _ = writeln!(x, "<fmiModelDescription{}>", root.0);

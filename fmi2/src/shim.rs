@@ -132,12 +132,12 @@ unsafe fn instantiate_checked<M: Model>(
     };
     if model.guid() != given_guid {
         if path.is_none() {
-            // Without a resource location the model is the built-in default, which is not the
-            // FMU whose modelDescription.xml the host read when its GUID differs.
+            // Without a resource location the model is the binary's built-in default, which is
+            // not the FMU whose modelDescription.xml the host read when the GUIDs differ.
             return fail(
                 name,
                 format!(
-                    "fmuResourceLocation is {}: the FMU with GUID {given_guid} reads its model and design from the resources folder of the .fmu, and without it only the built-in default (GUID {}) can be instantiated; pass the URI of the unpacked FMU's resources folder",
+                    "wrong GUID {given_guid}: fmuResourceLocation is {}, so the binary built its built-in default model (GUID {}); an FMU that reads its model and design from its resources folder needs the URI of the unpacked FMU's resources folder",
                     if resources.is_null() { "NULL" } else { "empty" },
                     model.guid()
                 ),

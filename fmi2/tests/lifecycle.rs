@@ -492,27 +492,39 @@ fn unsupported_functions_return_error() {
         assert!(f
             .last_error()
             .starts_with("fmi2CancelStep: Illegal call sequence"));
+        // FMI 2.0.4 (4.2.3): a status the FMU cannot provide is fmi2Discard, with the kind named.
+        let discard_naming = |kind: &str| {
+            let t = f.texts(DISCARD);
+            assert!(
+                t.last().is_some_and(|m| m.contains(kind) && m.contains("not provided")),
+                "{t:?}"
+            );
+        };
         assert_eq!(
             fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
-            ERROR
+            DISCARD
         );
+        discard_naming("fmi2GetStatus: status kind fmi2DoStepStatus");
         assert_eq!(
             fmi2GetIntegerStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut i),
-            ERROR
+            DISCARD
         );
+        discard_naming("fmi2GetIntegerStatus: status kind fmi2DoStepStatus");
         assert_eq!(
             fmi2GetStringStatus(f.c, fmi2StatusKind_fmi2PendingStatus, &mut s),
-            ERROR
+            DISCARD
         );
-        assert!(f.last_error().contains("fmi2PendingStatus"));
+        discard_naming("fmi2PendingStatus");
         assert_eq!(
             fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut x),
-            ERROR
+            DISCARD
         );
+        discard_naming("fmi2GetRealStatus: status kind fmi2DoStepStatus");
         assert_eq!(
             fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut i),
-            ERROR
+            DISCARD
         );
+        discard_naming("fmi2GetBooleanStatus: status kind fmi2LastSuccessfulTime");
     }
     assert_eq!(f.step(0.0, 0.1), OK);
 }

@@ -120,7 +120,7 @@ fn a_real_variadic_c_logger_receives_the_text_verbatim() {
         .collect();
     assert_eq!(mine.len(), 1, "{got:?}");
     assert!(
-        mine[0].starts_with("fmi2Instantiate: wrong GUID {50% %n %s %x}: this FMU has {"),
+        mine[0].starts_with("fmi2Instantiate: wrong GUID {50% %n %s %x}: fmuResourceLocation is NULL"),
         "{}",
         mine[0]
     );
@@ -145,9 +145,9 @@ fn set_logging(f: &Fmu, on: bool, cats: &[&str]) -> fmi2Status {
 
 #[test]
 fn debug_logging_categories() {
-    let f = Fmu::initialized("cats");
+    let f = Fmu::initialized_quiet("cats");
     assert!(
-        f.texts(OK).is_empty(),
+        f.messages().is_empty(),
         "logging off at instantiate: no events"
     );
     for (name, _) in fmi2_export::model_description::LOG_CATEGORIES {
@@ -158,10 +158,19 @@ fn debug_logging_categories() {
         );
     }
     assert_eq!(set_logging(&f, false, &[]), OK, "nCategories = 0: all off");
+    // FMI 2.0 (2.1.5): nothing goes through a category that is off, errors included.
+    assert_eq!(set_logging(&f, true, &["logEvents", "logBogus"]), ERROR);
+    assert!(f.messages().is_empty(), "{:?}", f.messages());
+    assert_eq!(set_logging(&f, true, &["logStatusError"]), OK);
     assert_eq!(set_logging(&f, true, &["logEvents", "logBogus"]), ERROR);
     assert!(
         f.last_error().contains("unknown log category \"logBogus\"")
             && f.last_error().contains("logStatusWarning")
+    );
+    assert!(
+        f.messages().iter().all(|m| m.category == "logStatusError"),
+        "errors go through logStatusError: {:?}",
+        f.messages()
     );
     assert!(f.texts(OK).is_empty(), "the failed call changed nothing");
     assert_eq!(
@@ -175,8 +184,13 @@ fn debug_logging_categories() {
     assert_eq!(f.get_reals(&[123]).0, ERROR);
     assert!(
         f.last_error().contains("123"),
-        "errors are logged even with all categories off"
+        "logStatusError is still on"
     );
+    assert_eq!(set_logging(&f, false, &["logStatusError"]), OK);
+    let n = f.messages().len();
+    assert_eq!(f.get_reals(&[124]).0, ERROR);
+    assert_eq!(f.messages().len(), n, "logStatusError off: the error is not logged");
+    assert_eq!(set_logging(&f, true, &["logStatusError"]), OK);
     assert_eq!(set_logging(&f, true, &["logStatusWarning"]), OK);
     assert_eq!(f.step(0.1, 0.1), WARNING);
     assert_eq!(f.texts(WARNING).len(), 1);

@@ -320,14 +320,27 @@ impl Fmu {
     }
 
     pub fn new(name: &str) -> Fmu {
-        Self::try_new(name, lag_guid(), None, false)
+        // Logging on: FMI 2.0 logs nothing through categories that are off.
+        Self::try_new(name, lag_guid(), None, true)
             .0
             .expect("instantiate")
     }
 
     /// Instantiated, experiment from 0 without stop time, initialised.
     pub fn initialized(name: &str) -> Fmu {
-        let f = Fmu::new(name);
+        Self::initialize(Fmu::new(name))
+    }
+
+    /// Like `initialized`, instantiated with loggingOn = false (no category enabled).
+    pub fn initialized_quiet(name: &str) -> Fmu {
+        Self::initialize(
+            Self::try_new(name, lag_guid(), None, false)
+                .0
+                .expect("instantiate"),
+        )
+    }
+
+    fn initialize(f: Fmu) -> Fmu {
         assert_eq!(f.setup(0.0, None), OK);
         assert_eq!(f.enter_init(), OK);
         assert_eq!(f.exit_init(), OK);

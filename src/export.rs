@@ -25,6 +25,11 @@ pub struct ExportArgs {
     /// Folder to write controller.fmu, plant.fmu and closed_loop.ssp into (created if missing).
     #[arg(long)]
     pub out: PathBuf,
+    /// Prebuilt binaries of other platforms to pack next to the embedded linux64 one, laid out as
+    /// DIR/<FMI platform>/<modelIdentifier>.<ext> (win64/tsfmu_controller.dll,
+    /// darwin64/tsfmu_plant.dylib, ...); each is checked first (src/binaries.rs).
+    #[arg(long, value_name = "DIR")]
+    pub binaries: Option<PathBuf>,
 }
 
 /// FMI 2.0 platform folder of the embedded binaries (build.rs builds them for the host).
@@ -90,12 +95,34 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let (design_bytes, how, design_origin) = choose_design(&model, args.design.as_deref())?;
     let ctrl =
         ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
-    let controller = controller_fmu(&ctrl, fmu_binaries::CONTROLLER)?;
+    let mut extra = match &args.binaries {
+        Some(dir) => crate::binaries::load(
+            dir,
+            &[controller_model::MODEL_IDENTIFIER, plant_model::MODEL_IDENTIFIER],
+        )?,
+        None => Default::default(),
+    };
+    let mut extra_of = |id: &str| extra.remove(id).unwrap_or_default();
+    let controller = package_controller(
+        &ctrl,
+        fmu_binaries::CONTROLLER,
+        extra_of(controller_model::MODEL_IDENTIFIER),
+    )?;
+    let plant_extra = extra_of(plant_model::MODEL_IDENTIFIER);
     let plant = match model.plant {
         Some(_) => {
             let data = PlantData::from_text(&model.source, &model_origin)?;
-            Some(plant_fmu(&data, fmu_binaries::PLANT)?)
+            Some(package_plant(&data, fmu_binaries::PLANT, plant_extra)?)
         }
+        None if !plant_extra.is_empty() => bail!(
+            "--binaries holds plant binaries ({}), but model {} has no [plant] section",
+            plant_extra
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            model.name
+        ),
         None => None,
     };
     std::fs::create_dir_all(&args.out)
@@ -122,6 +149,20 @@ pub fn run(args: &ExportArgs) -> Result<()> {
 
 /// The controller .fmu bytes for validated model data and the controller binary.
 pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
+    package_controller(data, binary, Vec::new())
+}
+
+/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
+pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
+    package_plant(data, binary, Vec::new())
+}
+
+/// Like [`controller_fmu`], with binaries of other platforms (archive name, bytes).
+fn package_controller(
+    data: &ControllerData,
+    binary: &[u8],
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<u8>> {
     let d = data.description()?;
     let readings = [
         "Observer (31): x_hat' = A_z x_hat + B_z u + G1 (y - C x_hat) - G2 N with the output \
@@ -160,11 +201,12 @@ pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
             (controller_model::DESIGN_FILE, data.design_json.clone()),
         ],
         doc,
+        extra,
     )
 }
 
-/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
-pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
+/// Like [`plant_fmu`], with binaries of other platforms (archive name, bytes).
+fn package_plant(data: &PlantData, binary: &[u8], extra: Vec<(String, Vec<u8>)>) -> Result<Vec<u8>> {
     let d = data.description()?;
     let readings = [
         "Plant (1): x' = f(x, u) + R xi(x, u), y = C x, with f, xi and the parameters of the \
@@ -187,6 +229,7 @@ pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
         binary,
         vec![(plant_model::MODEL_FILE, data.model_toml.as_bytes().to_vec())],
         doc,
+        extra,
     )
 }
 
@@ -196,6 +239,7 @@ fn package(
     binary: &[u8],
     resources: Vec<(&str, Vec<u8>)>,
     doc: String,
+    other_binaries: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<u8>> {
     let mut info = info.clone();
     info.generation_date_and_time = generation_date_and_time()?;
@@ -216,6 +260,13 @@ fn package(
             executable: true,
         },
     ];
+    for (name, bytes) in other_binaries {
+        entries.push(Entry {
+            name,
+            bytes,
+            executable: true,
+        });
+    }
     for (name, bytes) in resources {
         entries.push(file(format!("resources/{name}"), bytes));
     }

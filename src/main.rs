@@ -2,6 +2,7 @@
 //! FMI 2.0 co-simulation FMUs.
 
 mod atomic;
+mod binaries;
 mod design_cmd;
 mod export;
 mod fig1;

@@ -96,7 +96,8 @@ impl Inst {
                 res.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
                 &*cb,
                 0,
-                0,
+                // loggingOn: FMI 2.0 logs nothing through categories that are off.
+                1,
             )
         };
         if c.is_null() {

@@ -209,7 +209,9 @@ pub fn random_inputs(t: &Target, seed: u64, steps: usize) -> (usize, usize) {
     let mut discards = 0;
     for k in 0..steps {
         let saved = i.get_state();
-        let hi = if rng.below(4) == 0 { 300.0 } else { 2.0 };
+        // Up to ~1.6e308: large enough that f(x, u) overflows (the plant integrates any finite
+        // state, so only an overflow fails its step).
+        let hi = if rng.below(4) == 0 { 308.2 } else { 2.0 };
         let u: Vec<f64> = ins.iter().map(|_| rng.magnitude(-3.0, hi)).collect();
         assert_eq!(i.set_reals(&ins, &u), OK);
         match i.step(H) {

@@ -20,4 +20,21 @@ fn main() {
             );
         }
     }
+    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("macos") {
+        // ld64: export only the 34 FMI functions (C names get a leading underscore).
+        let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
+        let list = out.join("exports.txt");
+        let text = std::fs::read_to_string(&exports).unwrap();
+        let names: String = text
+            .lines()
+            .map(|l| l.trim().trim_end_matches(';'))
+            .filter(|l| l.starts_with("fmi2"))
+            .map(|n| format!("_{n}\n"))
+            .collect();
+        std::fs::write(&list, names).unwrap();
+        println!(
+            "cargo:rustc-cdylib-link-arg=-Wl,-exported_symbols_list,{}",
+            list.display()
+        );
+    }
 }

@@ -222,3 +222,30 @@ def test_omsimulator_runs_closed_loop_ssp_like_tsfmu_jacobi(pair, request, tmp_p
     print(f"OMSimulator vs tsfmu simulate --coupling jacobi ({pair}): max |diff| = {worst:.3e} "
           f"over {len(compared)} signals")
     assert worst < 1e-9, compared
+
+
+# ---------------------------------------------------------------- what a host sees on misuse
+
+NULL_LOCATION = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from reliability.fmi2 import CO_SIMULATION, Fmu, Instance
+fmu = Fmu(sys.argv[2], sys.argv[3])
+inst, msgs = Instance.create(fmu, b"null-location", CO_SIMULATION, fmu.guid.encode(), None)
+print("NULL" if inst is None else "instance")
+for m in msgs:
+    print(m[3])
+"""
+
+
+def test_a_null_resource_location_is_named_not_a_wrong_guid(exported_designed, tmp_path):
+    # The designed controller reads its gains from resources/: without the location it cannot be
+    # the FMU whose GUID the host passes, and the message must say what is missing. In its own
+    # process (ctypes), so that a crash fails the test instead of the run.
+    res = subprocess.run([os.sys.executable, "-c", NULL_LOCATION, str(ROOT / "tests"),
+                          str(exported_designed.controller), str(tmp_path / "x")],
+                         capture_output=True, text=True, timeout=TIMEOUT)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0] == "NULL", lines
+    assert len(lines) == 2 and "fmuResourceLocation is NULL" in lines[1], lines

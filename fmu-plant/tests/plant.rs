@@ -222,3 +222,31 @@ fn a_parameter_named_like_a_variable_is_refused() {
     let e = describe(&d.model).unwrap_err().to_string();
     assert!(e.contains("\"dt\"") && e.contains("rename"), "{e}");
 }
+
+/// Issue #10: the plant alone (u = 0, open-loop unstable) runs its whole DefaultExperiment (0..10 s
+/// at 1 ms) with finite values, far past the old norm limit 1e10; a step that overflows is
+/// discarded and reports fmi2Terminated = true (no master can step on from it).
+#[test]
+fn alone_it_integrates_while_finite_and_an_overflow_terminates() {
+    let (f, _, l) = instance();
+    f.init();
+    let mut t = 0.0;
+    for k in 0..10_000 {
+        assert_eq!(f.step(t, H), OK, "step {k}: {}", f.last_message());
+        t = (k + 1) as f64 * H;
+    }
+    let x = f.reals(&[l.x, l.x + 1]);
+    let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(norm.is_finite() && norm > 1e20, "||x(10)|| = {norm:e}");
+    let mut term = -1;
+    let s = unsafe { fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term) };
+    assert_eq!((s, term), (OK, 0), "not terminated after fmi2OK steps");
+
+    assert_eq!(f.set_reals(&[l.u], &[f64::MAX]), OK);
+    assert_eq!(f.step(t, H), DISCARD);
+    assert!(f.last_message().contains("not finite"), "{}", f.last_message());
+    let s = unsafe { fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term) };
+    assert_eq!((s, term), (OK, 1), "an overflow cannot be stepped on from");
+    assert_eq!(f.reals(&[l.x, l.x + 1]), x, "x kept its last finite value");
+    assert_eq!(f.terminate(), OK);
+}

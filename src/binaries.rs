@@ -64,7 +64,8 @@ pub fn load(dir: &Path, identifiers: &[&str]) -> Result<BTreeMap<String, Vec<(St
             };
             let bytes = std::fs::read(f.path())
                 .with_context(|| format!("cannot read {}", f.path().display()))?;
-            check(platform, &bytes).with_context(|| format!("--binaries: {}", f.path().display()))?;
+            check(platform, &bytes)
+                .with_context(|| format!("--binaries: {}", f.path().display()))?;
             found
                 .entry(id.to_string())
                 .or_default()
@@ -108,7 +109,11 @@ fn same_as_fmi(mut exports: Vec<String>) -> Result<()> {
         bail!(
             "exports {} symbols, not exactly the 34 FMI 2.0 functions (missing: {}; extra: {})",
             exports.len(),
-            if missing.is_empty() { "none".into() } else { missing.join(", ") },
+            if missing.is_empty() {
+                "none".into()
+            } else {
+                missing.join(", ")
+            },
             if extra.is_empty() {
                 "none".into()
             } else {
@@ -136,7 +141,12 @@ impl Reader<'_> {
         let (o, n) = (usize::try_from(off)?, usize::try_from(n)?);
         self.b
             .get(o..o.checked_add(n).context("offset overflow")?)
-            .with_context(|| format!("truncated: {n} bytes at offset {o} past the end ({} bytes)", self.b.len()))
+            .with_context(|| {
+                format!(
+                    "truncated: {n} bytes at offset {o} past the end ({} bytes)",
+                    self.b.len()
+                )
+            })
     }
     fn u16(&self, off: u64) -> Result<u64> {
         Ok(u16::from_le_bytes(self.bytes(off, 2)?.try_into()?) as u64)
@@ -148,8 +158,14 @@ impl Reader<'_> {
         Ok(u64::from_le_bytes(self.bytes(off, 8)?.try_into()?))
     }
     fn cstr(&self, off: u64) -> Result<String> {
-        let rest = self.b.get(usize::try_from(off)?..).context("string past the end")?;
-        let end = rest.iter().position(|&c| c == 0).context("unterminated string")?;
+        let rest = self
+            .b
+            .get(usize::try_from(off)?..)
+            .context("string past the end")?;
+        let end = rest
+            .iter()
+            .position(|&c| c == 0)
+            .context("unterminated string")?;
         Ok(String::from_utf8_lossy(&rest[..end]).into_owned())
     }
 }
@@ -166,7 +182,11 @@ pub fn elf_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
         c => bail!("ELF class {c} is unknown"),
     };
     if is_64 != want_64 {
-        bail!("a {}-bit ELF file in a {}-bit platform folder", if is_64 { 64 } else { 32 }, if want_64 { 64 } else { 32 });
+        bail!(
+            "a {}-bit ELF file in a {}-bit platform folder",
+            if is_64 { 64 } else { 32 },
+            if want_64 { 64 } else { 32 }
+        );
     }
     if r.bytes(5, 1)?[0] != 1 {
         bail!("big-endian ELF, not an x86 Linux binary");
@@ -177,7 +197,10 @@ pub fn elf_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
     }
     let want_machine = if want_64 { 62 } else { 3 };
     if machine != want_machine {
-        bail!("ELF machine {machine}, expected {want_machine} ({})", if want_64 { "x86-64" } else { "i386" });
+        bail!(
+            "ELF machine {machine}, expected {want_machine} ({})",
+            if want_64 { "x86-64" } else { "i386" }
+        );
     }
     let (shoff, shentsize, shnum) = if is_64 {
         (r.u64(0x28)?, r.u16(0x3a)?, r.u16(0x3c)?)
@@ -188,9 +211,21 @@ pub fn elf_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
     let section = |i: u64| -> Result<(u64, u64, u64, u64, u64)> {
         let h = shoff + i * shentsize;
         Ok(if is_64 {
-            (r.u32(h + 4)?, r.u64(h + 0x18)?, r.u64(h + 0x20)?, r.u32(h + 0x28)?, r.u64(h + 0x38)?)
+            (
+                r.u32(h + 4)?,
+                r.u64(h + 0x18)?,
+                r.u64(h + 0x20)?,
+                r.u32(h + 0x28)?,
+                r.u64(h + 0x38)?,
+            )
         } else {
-            (r.u32(h + 4)?, r.u32(h + 0x10)?, r.u32(h + 0x14)?, r.u32(h + 0x18)?, r.u32(h + 0x24)?)
+            (
+                r.u32(h + 4)?,
+                r.u32(h + 0x10)?,
+                r.u32(h + 0x14)?,
+                r.u32(h + 0x18)?,
+                r.u32(h + 0x24)?,
+            )
         })
     };
     const SHT_DYNSYM: u64 = 11;
@@ -203,7 +238,15 @@ pub fn elf_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
         }
         found = true;
         let (_, str_off, _, _, _) = section(link)?;
-        let entsize = if entsize == 0 { if is_64 { 24 } else { 16 } } else { entsize };
+        let entsize = if entsize == 0 {
+            if is_64 {
+                24
+            } else {
+                16
+            }
+        } else {
+            entsize
+        };
         for k in 1..size / entsize {
             let s = off + k * entsize;
             let (name, info, shndx) = if is_64 {
@@ -238,7 +281,10 @@ pub fn pe_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
     let machine = r.u16(coff)?;
     let want = if want_64 { 0x8664 } else { 0x14c };
     if machine != want {
-        bail!("PE machine {machine:#x}, expected {want:#x} ({})", if want_64 { "x86-64" } else { "i386" });
+        bail!(
+            "PE machine {machine:#x}, expected {want:#x} ({})",
+            if want_64 { "x86-64" } else { "i386" }
+        );
     }
     let nsections = r.u16(coff + 2)?;
     let opt_size = r.u16(coff + 16)?;
@@ -261,7 +307,12 @@ pub fn pe_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
     let to_offset = |rva: u64| -> Result<u64> {
         for i in 0..nsections {
             let s = sections + i * 40;
-            let (vsize, va, raw_size, raw) = (r.u32(s + 8)?, r.u32(s + 12)?, r.u32(s + 16)?, r.u32(s + 20)?);
+            let (vsize, va, raw_size, raw) = (
+                r.u32(s + 8)?,
+                r.u32(s + 12)?,
+                r.u32(s + 16)?,
+                r.u32(s + 20)?,
+            );
             if rva >= va && rva < va + vsize.max(raw_size) {
                 return Ok(rva - va + raw);
             }
@@ -279,10 +330,14 @@ pub fn pe_exports(b: &[u8], want_64: bool) -> Result<Vec<String>> {
 /// A 64-bit Mach-O dylib, or a universal binary of them.
 fn mach_o(b: &[u8]) -> Result<()> {
     let be = |o: usize| -> Result<u32> {
-        Ok(u32::from_be_bytes(b.get(o..o + 4).context("truncated Mach-O")?.try_into()?))
+        Ok(u32::from_be_bytes(
+            b.get(o..o + 4).context("truncated Mach-O")?.try_into()?,
+        ))
     };
     let le = |o: usize| -> Result<u32> {
-        Ok(u32::from_le_bytes(b.get(o..o + 4).context("truncated Mach-O")?.try_into()?))
+        Ok(u32::from_le_bytes(
+            b.get(o..o + 4).context("truncated Mach-O")?.try_into()?,
+        ))
     };
     let thin = |o: usize| -> Result<()> {
         match le(o)? {
@@ -336,7 +391,10 @@ mod tests {
             return;
         };
         let e = format!("{:#}", check("linux64", &libm).unwrap_err());
-        assert!(e.contains("not exactly the 34 FMI 2.0 functions") && e.contains("missing: fmi2"), "{e}");
+        assert!(
+            e.contains("not exactly the 34 FMI 2.0 functions") && e.contains("missing: fmi2"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -344,7 +402,10 @@ mod tests {
         let mut extra: Vec<String> = fmi2_names().iter().map(|s| s.to_string()).collect();
         extra.push("callback_log".into());
         let e = format!("{:#}", same_as_fmi(extra).unwrap_err());
-        assert!(e.contains("extra: callback_log") && e.contains("missing: none"), "{e}");
+        assert!(
+            e.contains("extra: callback_log") && e.contains("missing: none"),
+            "{e}"
+        );
         let few: Vec<String> = fmi2_names()[1..].iter().map(|s| s.to_string()).collect();
         let e = format!("{:#}", same_as_fmi(few).unwrap_err());
         assert!(e.contains("missing: fmi2GetTypesPlatform"), "{e}");

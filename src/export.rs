@@ -98,7 +98,10 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let mut extra = match &args.binaries {
         Some(dir) => crate::binaries::load(
             dir,
-            &[controller_model::MODEL_IDENTIFIER, plant_model::MODEL_IDENTIFIER],
+            &[
+                controller_model::MODEL_IDENTIFIER,
+                plant_model::MODEL_IDENTIFIER,
+            ],
         )?,
         None => Default::default(),
     };
@@ -206,7 +209,11 @@ fn package_controller(
 }
 
 /// Like [`plant_fmu`], with binaries of other platforms (archive name, bytes).
-fn package_plant(data: &PlantData, binary: &[u8], extra: Vec<(String, Vec<u8>)>) -> Result<Vec<u8>> {
+fn package_plant(
+    data: &PlantData,
+    binary: &[u8],
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<u8>> {
     let d = data.description()?;
     let readings = [
         "Plant (1): x' = f(x, u) + R xi(x, u), y = C x, with f, xi and the parameters of the \
@@ -278,9 +285,14 @@ fn package(
 /// sources tsfmu was built from (build.rs), else none.
 fn generation_date_and_time() -> Result<Option<String>> {
     let epoch = match std::env::var("SOURCE_DATE_EPOCH") {
-        Ok(v) => v.trim().parse::<i64>().ok().filter(|s| *s >= 0).with_context(|| {
-            format!("SOURCE_DATE_EPOCH = {v:?} is not a whole number of seconds since 1970")
-        })?,
+        Ok(v) => v
+            .trim()
+            .parse::<i64>()
+            .ok()
+            .filter(|s| *s >= 0)
+            .with_context(|| {
+                format!("SOURCE_DATE_EPOCH = {v:?} is not a whole number of seconds since 1970")
+            })?,
         Err(_) => match option_env!("TSFMU_COMMIT_EPOCH").and_then(|v| v.parse::<i64>().ok()) {
             Some(s) => s,
             None => return Ok(None),

@@ -399,7 +399,10 @@ mod tests {
         assert!(ssd.contains(r#"<ssd:DefaultExperiment startTime="0.0" stopTime="10.0">"#));
         assert!(ssd.contains("at h = 0.001 s"));
         // OMSimulator's vendor annotation carries the master and the step.
-        assert!(ssd.contains(r#"<ssc:Annotation type="org.openmodelica">"#), "{ssd}");
+        assert!(
+            ssd.contains(r#"<ssc:Annotation type="org.openmodelica">"#),
+            "{ssd}"
+        );
         assert!(
             ssd.contains(r#"<oms:FixedStepMaster description="oms-ma" stepSize="0.001" "#),
             "{ssd}"

@@ -352,7 +352,10 @@ fn shipped_binaries_need_no_glibc_above_2_17_and_are_stripped() {
         let objdump = tool("objdump", &["-T"], &path).expect("objdump (binutils)");
         let mut versions: Vec<(u32, u32, String)> = objdump
             .split_whitespace()
-            .filter_map(|w| w.trim_matches(|c| c == '(' || c == ')').strip_prefix("GLIBC_"))
+            .filter_map(|w| {
+                w.trim_matches(|c| c == '(' || c == ')')
+                    .strip_prefix("GLIBC_")
+            })
             .filter_map(|v| {
                 let mut it = v.split('.').map(|p| p.parse::<u32>().ok());
                 Some((it.next()??, it.next().flatten().unwrap_or(0), v.to_string()))
@@ -360,7 +363,10 @@ fn shipped_binaries_need_no_glibc_above_2_17_and_are_stripped() {
             .collect();
         versions.sort();
         versions.dedup();
-        assert!(!versions.is_empty(), "{so}: no GLIBC_ symbol versions in\n{objdump}");
+        assert!(
+            !versions.is_empty(),
+            "{so}: no GLIBC_ symbol versions in\n{objdump}"
+        );
         let newest = versions.last().unwrap();
         assert!(
             (newest.0, newest.1) <= (2, 17),
@@ -392,21 +398,52 @@ fn other_platform_binaries_are_checked_and_packed() {
     let (out, _) = export("binaries-ok", &["--binaries", &d]);
     let plant = entries(&out.join("plant.fmu"));
     let names: Vec<&str> = plant.iter().map(|e| e.0.as_str()).collect();
-    assert!(names.contains(&"binaries/darwin64/tsfmu_plant.dylib"), "{names:?}");
-    assert!(names.contains(&"binaries/linux64/tsfmu_plant.so"), "{names:?}");
-    assert_eq!(entry(&out.join("plant.fmu"), "binaries/darwin64/tsfmu_plant.dylib"), dylib);
+    assert!(
+        names.contains(&"binaries/darwin64/tsfmu_plant.dylib"),
+        "{names:?}"
+    );
+    assert!(
+        names.contains(&"binaries/linux64/tsfmu_plant.so"),
+        "{names:?}"
+    );
+    assert_eq!(
+        entry(
+            &out.join("plant.fmu"),
+            "binaries/darwin64/tsfmu_plant.dylib"
+        ),
+        dylib
+    );
     let ctrl = entries(&out.join("controller.fmu"));
-    assert!(!ctrl.iter().any(|e| e.0.contains("darwin64")), "only the plant had one");
+    assert!(
+        !ctrl.iter().any(|e| e.0.contains("darwin64")),
+        "only the plant had one"
+    );
 
     // Refused: a DLL that is not a PE file, an ELF whose exports are not the 34 functions (the
     // system's libm as a 64-bit binary in the 32-bit folder is refused for its class first), an
     // unknown platform folder, a file of no identifier.
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("win64/tsfmu_controller.dll", b"not a dll".to_vec(), "no MZ header"),
-        ("linux32/tsfmu_plant.so", entry(&out.join("plant.fmu"), "binaries/linux64/tsfmu_plant.so"), "64-bit ELF file in a 32-bit"),
-        ("beos/tsfmu_plant.so", vec![0], "beos is not an FMI 2.0 platform folder"),
+        (
+            "win64/tsfmu_controller.dll",
+            b"not a dll".to_vec(),
+            "no MZ header",
+        ),
+        (
+            "linux32/tsfmu_plant.so",
+            entry(&out.join("plant.fmu"), "binaries/linux64/tsfmu_plant.so"),
+            "64-bit ELF file in a 32-bit",
+        ),
+        (
+            "beos/tsfmu_plant.so",
+            vec![0],
+            "beos is not an FMI 2.0 platform folder",
+        ),
         ("win64/other.dll", vec![0], "is not a binary of this export"),
-        ("linux64/tsfmu_plant.so", vec![0], "linux64 is built into tsfmu"),
+        (
+            "linux64/tsfmu_plant.so",
+            vec![0],
+            "linux64 is built into tsfmu",
+        ),
     ];
     for (i, (file, bytes, want)) in cases.into_iter().enumerate() {
         let bad = temp(&format!("binaries-bad{i}"));
@@ -414,11 +451,20 @@ fn other_platform_binaries_are_checked_and_packed() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, bytes).unwrap();
         let out = temp(&format!("binaries-bad-out{i}"));
-        let o = tsfmu(&["export", "--binaries", &bad.display().to_string(), "--out", &out.join("fmus").display().to_string()]);
+        let o = tsfmu(&[
+            "export",
+            "--binaries",
+            &bad.display().to_string(),
+            "--out",
+            &out.join("fmus").display().to_string(),
+        ]);
         let err = text(&o.stderr);
         assert!(!o.status.success(), "{file}: accepted");
         assert_eq!(err.lines().count(), 1, "{file}: one error line: {err}");
         assert!(err.contains(want), "{file}: {err}");
-        assert!(!out.join("fmus").join("plant.fmu").exists(), "{file}: nothing written");
+        assert!(
+            !out.join("fmus").join("plant.fmu").exists(),
+            "{file}: nothing written"
+        );
     }
 }

@@ -496,7 +496,8 @@ fn unsupported_functions_return_error() {
         let discard_naming = |kind: &str| {
             let t = f.texts(DISCARD);
             assert!(
-                t.last().is_some_and(|m| m.contains(kind) && m.contains("not provided")),
+                t.last()
+                    .is_some_and(|m| m.contains(kind) && m.contains("not provided")),
                 "{t:?}"
             );
         };

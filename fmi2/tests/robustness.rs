@@ -120,7 +120,8 @@ fn a_real_variadic_c_logger_receives_the_text_verbatim() {
         .collect();
     assert_eq!(mine.len(), 1, "{got:?}");
     assert!(
-        mine[0].starts_with("fmi2Instantiate: wrong GUID {50% %n %s %x}: fmuResourceLocation is NULL"),
+        mine[0]
+            .starts_with("fmi2Instantiate: wrong GUID {50% %n %s %x}: fmuResourceLocation is NULL"),
         "{}",
         mine[0]
     );
@@ -182,14 +183,15 @@ fn debug_logging_categories() {
     assert_eq!(f.step(0.0, 0.1), WARNING);
     assert!(f.texts(WARNING).is_empty(), "warnings switched off");
     assert_eq!(f.get_reals(&[123]).0, ERROR);
-    assert!(
-        f.last_error().contains("123"),
-        "logStatusError is still on"
-    );
+    assert!(f.last_error().contains("123"), "logStatusError is still on");
     assert_eq!(set_logging(&f, false, &["logStatusError"]), OK);
     let n = f.messages().len();
     assert_eq!(f.get_reals(&[124]).0, ERROR);
-    assert_eq!(f.messages().len(), n, "logStatusError off: the error is not logged");
+    assert_eq!(
+        f.messages().len(),
+        n,
+        "logStatusError off: the error is not logged"
+    );
     assert_eq!(set_logging(&f, true, &["logStatusError"]), OK);
     assert_eq!(set_logging(&f, true, &["logStatusWarning"]), OK);
     assert_eq!(f.step(0.1, 0.1), WARNING);

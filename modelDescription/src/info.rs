@@ -15,14 +15,8 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "logStatusDiscard",
         "Messages of calls returning fmi2Discard",
     ),
-    (
-        "logStatusError",
-        "Messages of calls returning fmi2Error",
-    ),
-    (
-        "logStatusFatal",
-        "Messages of calls returning fmi2Fatal",
-    ),
+    ("logStatusError", "Messages of calls returning fmi2Error"),
+    ("logStatusFatal", "Messages of calls returning fmi2Fatal"),
     ("logAll", "All of the above"),
 ];
 

@@ -54,7 +54,10 @@ impl StepError {
     /// continued with the inputs held: FMUs report such a step as unrecoverable
     /// (fmi2Terminated = true), the master can still restore an earlier FMU state.
     pub fn shorter_step_may_succeed(&self) -> bool {
-        matches!(self, StepError::TooManySubsteps { .. } | StepError::BadStep(_))
+        matches!(
+            self,
+            StepError::TooManySubsteps { .. } | StepError::BadStep(_)
+        )
     }
 }
 

@@ -249,3 +249,20 @@ def test_a_null_resource_location_is_named_not_a_wrong_guid(exported_designed, t
     lines = res.stdout.splitlines()
     assert lines[0] == "NULL", lines
     assert len(lines) == 2 and "fmuResourceLocation is NULL" in lines[1], lines
+
+
+@pytest.mark.parametrize("pair", [p[1] for p in PAIRS], ids=[p[0] for p in PAIRS])
+def test_closed_loop_ssd_is_valid_ssp_1_0(pair, request):
+    # The SSP 1.0 schema as OMSimulator ships it (its vendor annotation must keep the SSD valid).
+    schema_file = Path(os.environ.get(
+        "SSP_SCHEMA", CHECKERS / "oms" / "lib" / "x86_64-linux-gnu" / "OMSimulator" / "schema" / "ssp"
+        / "SystemStructureDescription.xsd"))
+    if not schema_file.is_file():
+        pytest.skip(f"SSP_SCHEMA: no SSP 1.0 schema at {schema_file}")
+    import zipfile
+    from lxml import etree
+    schema = etree.XMLSchema(etree.parse(str(schema_file)))
+    with zipfile.ZipFile(request.getfixturevalue(pair).ssp) as z:
+        doc = etree.fromstring(z.read("SystemStructure.ssd"))
+    assert doc.find(".//{*}FixedStepMaster") is not None
+    assert schema.validate(doc), schema.error_log

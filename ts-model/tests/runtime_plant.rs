@@ -129,8 +129,8 @@ fn non_finite_input_or_blow_up_leave_the_state() {
     );
     assert!(p.step(&mut x, &[0.0], f64::NAN).is_err());
     assert!(p.step(&mut x, &[0.0, 0.0], 1e-3).is_err());
-    // Finite but huge input: the state overflows within the step.
-    let err = p.step(&mut x, &[1e300], 1.0).unwrap_err();
+    // Finite but huge input: f(x, u) overflows (2 u), so the state stops being finite.
+    let err = p.step(&mut x, &[f64::MAX], 1.0).unwrap_err();
     assert!(
         matches!(
             err,

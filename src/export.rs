@@ -25,6 +25,11 @@ pub struct ExportArgs {
     /// Folder to write controller.fmu, plant.fmu and closed_loop.ssp into (created if missing).
     #[arg(long)]
     pub out: PathBuf,
+    /// Prebuilt binaries of other platforms to pack next to the embedded linux64 one, laid out as
+    /// DIR/<FMI platform>/<modelIdentifier>.<ext> (win64/tsfmu_controller.dll,
+    /// darwin64/tsfmu_plant.dylib, ...); each is checked first (src/binaries.rs).
+    #[arg(long, value_name = "DIR")]
+    pub binaries: Option<PathBuf>,
 }
 
 /// FMI 2.0 platform folder of the embedded binaries (build.rs builds them for the host).
@@ -90,12 +95,37 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let (design_bytes, how, design_origin) = choose_design(&model, args.design.as_deref())?;
     let ctrl =
         ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
-    let controller = controller_fmu(&ctrl, fmu_binaries::CONTROLLER)?;
+    let mut extra = match &args.binaries {
+        Some(dir) => crate::binaries::load(
+            dir,
+            &[
+                controller_model::MODEL_IDENTIFIER,
+                plant_model::MODEL_IDENTIFIER,
+            ],
+        )?,
+        None => Default::default(),
+    };
+    let mut extra_of = |id: &str| extra.remove(id).unwrap_or_default();
+    let controller = package_controller(
+        &ctrl,
+        fmu_binaries::CONTROLLER,
+        extra_of(controller_model::MODEL_IDENTIFIER),
+    )?;
+    let plant_extra = extra_of(plant_model::MODEL_IDENTIFIER);
     let plant = match model.plant {
         Some(_) => {
             let data = PlantData::from_text(&model.source, &model_origin)?;
-            Some(plant_fmu(&data, fmu_binaries::PLANT)?)
+            Some(package_plant(&data, fmu_binaries::PLANT, plant_extra)?)
         }
+        None if !plant_extra.is_empty() => bail!(
+            "--binaries holds plant binaries ({}), but model {} has no [plant] section",
+            plant_extra
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            model.name
+        ),
         None => None,
     };
     std::fs::create_dir_all(&args.out)
@@ -122,6 +152,20 @@ pub fn run(args: &ExportArgs) -> Result<()> {
 
 /// The controller .fmu bytes for validated model data and the controller binary.
 pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
+    package_controller(data, binary, Vec::new())
+}
+
+/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
+pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
+    package_plant(data, binary, Vec::new())
+}
+
+/// Like [`controller_fmu`], with binaries of other platforms (archive name, bytes).
+fn package_controller(
+    data: &ControllerData,
+    binary: &[u8],
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<u8>> {
     let d = data.description()?;
     let readings = [
         "Observer (31): x_hat' = A_z x_hat + B_z u + G1 (y - C x_hat) - G2 N with the output \
@@ -160,11 +204,16 @@ pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
             (controller_model::DESIGN_FILE, data.design_json.clone()),
         ],
         doc,
+        extra,
     )
 }
 
-/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
-pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
+/// Like [`plant_fmu`], with binaries of other platforms (archive name, bytes).
+fn package_plant(
+    data: &PlantData,
+    binary: &[u8],
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<u8>> {
     let d = data.description()?;
     let readings = [
         "Plant (1): x' = f(x, u) + R xi(x, u), y = C x, with f, xi and the parameters of the \
@@ -187,6 +236,7 @@ pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
         binary,
         vec![(plant_model::MODEL_FILE, data.model_toml.as_bytes().to_vec())],
         doc,
+        extra,
     )
 }
 
@@ -196,7 +246,11 @@ fn package(
     binary: &[u8],
     resources: Vec<(&str, Vec<u8>)>,
     doc: String,
+    other_binaries: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<u8>> {
+    let mut info = info.clone();
+    info.generation_date_and_time = generation_date_and_time()?;
+    let info = &info;
     let xml = render(info, vars)
         .with_context(|| format!("rendering modelDescription.xml of {}", info.model_name))?;
     let file = |name: String, bytes: Vec<u8>| Entry {
@@ -213,10 +267,59 @@ fn package(
             executable: true,
         },
     ];
+    for (name, bytes) in other_binaries {
+        entries.push(Entry {
+            name,
+            bytes,
+            executable: true,
+        });
+    }
     for (name, bytes) in resources {
         entries.push(file(format!("resources/{name}"), bytes));
     }
     zip_bytes(entries)
+}
+
+/// `generationDateAndTime` from a fixed source, never the clock, so the same inputs give the same
+/// bytes: SOURCE_DATE_EPOCH (reproducible-builds.org) when set, else the commit time of the
+/// sources tsfmu was built from (build.rs), else none.
+fn generation_date_and_time() -> Result<Option<String>> {
+    let epoch = match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(v) => v
+            .trim()
+            .parse::<i64>()
+            .ok()
+            .filter(|s| *s >= 0)
+            .with_context(|| {
+                format!("SOURCE_DATE_EPOCH = {v:?} is not a whole number of seconds since 1970")
+            })?,
+        Err(_) => match option_env!("TSFMU_COMMIT_EPOCH").and_then(|v| v.parse::<i64>().ok()) {
+            Some(s) => s,
+            None => return Ok(None),
+        },
+    };
+    Ok(Some(utc_date_time(epoch)))
+}
+
+/// Seconds since 1970-01-01 as "YYYY-MM-DDThh:mm:ssZ" (proleptic Gregorian, UTC).
+pub fn utc_date_time(epoch: i64) -> String {
+    let (days, secs) = (epoch.div_euclid(86_400), epoch.rem_euclid(86_400));
+    // Civil date from a day count (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
 }
 
 fn html(s: &str) -> String {
@@ -275,4 +378,15 @@ fn documentation(
     }
     s += "</table>\n</body>\n</html>\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_date_time_of_known_epochs() {
+        assert_eq!(super::utc_date_time(0), "1970-01-01T00:00:00Z");
+        assert_eq!(super::utc_date_time(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(super::utc_date_time(1_700_000_000), "2023-11-14T22:13:20Z");
+        assert_eq!(super::utc_date_time(4_107_542_399), "2100-02-28T23:59:59Z");
+    }
 }

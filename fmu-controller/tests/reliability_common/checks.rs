@@ -56,7 +56,8 @@ pub struct FaultTally {
 }
 
 /// After fmi2Discard: a Discard message, LastSuccessfulTime = the failed step's start, outputs
-/// unchanged and finite, not terminated, and the master can restore `saved` and go on.
+/// unchanged and finite, terminated unless a shorter step may succeed, and the master can
+/// restore `saved` and go on.
 fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, what: &str) {
     let discards = i.texts(DISCARD);
     assert!(
@@ -75,7 +76,14 @@ fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, 
     let s = unsafe {
         (i.api.get_boolean_status.unwrap())(i.c, fmi2StatusKind_fmi2Terminated, &mut term)
     };
-    assert_eq!((s, term), (OK, 0), "{what}: a discarded step is retryable");
+    // A non-finite state cannot go on with the inputs held: terminated; a step with too many
+    // sub-steps may be retried shorter: not terminated. Restoring a state works either way.
+    let retry_shorter = discards.iter().any(|m| m.contains("sub-steps"));
+    assert_eq!(
+        (s, term),
+        (OK, if retry_shorter { 0 } else { 1 }),
+        "{what}: fmi2Terminated after {discards:?}"
+    );
     assert_eq!(
         i.set_state(saved),
         OK,
@@ -207,7 +215,9 @@ pub fn random_inputs(t: &Target, seed: u64, steps: usize) -> (usize, usize) {
     let mut discards = 0;
     for k in 0..steps {
         let saved = i.get_state();
-        let hi = if rng.below(4) == 0 { 300.0 } else { 2.0 };
+        // Up to ~1.6e308: large enough that f(x, u) overflows (the plant integrates any finite
+        // state, so only an overflow fails its step).
+        let hi = if rng.below(4) == 0 { 308.2 } else { 2.0 };
         let u: Vec<f64> = ins.iter().map(|_| rng.magnitude(-3.0, hi)).collect();
         assert_eq!(i.set_reals(&ins, &u), OK);
         match i.step(H) {

@@ -126,6 +126,36 @@ fn zig_toolchain(root: &Path) -> Result<(PathBuf, std::ffi::OsString), String> {
     Ok((zigbuild, path))
 }
 
+/// `-isystem` flags for clang's builtin headers (the newest /usr/lib/llvm-*/lib/clang/*/include)
+/// and the system headers.
+fn bindgen_include_args() -> Option<String> {
+    let mut best: Option<PathBuf> = None;
+    for llvm in std::fs::read_dir("/usr/lib").ok()?.flatten() {
+        if !llvm.file_name().to_string_lossy().starts_with("llvm-") {
+            continue;
+        }
+        let Ok(versions) = std::fs::read_dir(llvm.path().join("lib").join("clang")) else {
+            continue;
+        };
+        for v in versions.flatten() {
+            let inc = v.path().join("include");
+            if inc.join("stddef.h").is_file() && best.as_ref().is_none_or(|b| inc > *b) {
+                best = Some(inc);
+            }
+        }
+    }
+    let mut args = Vec::new();
+    if let Some(b) = best {
+        args.push(format!("-isystem {}", b.display()));
+    }
+    for d in ["/usr/include/x86_64-linux-gnu", "/usr/include"] {
+        if Path::new(d).is_dir() {
+            args.push(format!("-isystem {d}"));
+        }
+    }
+    (!args.is_empty()).then(|| args.join(" "))
+}
+
 fn build_fmus(root: &Path) -> PathBuf {
     let target_dir = root.join("target").join("fmu-build");
     let cargo = env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -137,6 +167,14 @@ fn build_fmus(root: &Path) -> PathBuf {
                 .arg("--target")
                 .arg(GLIBC_TARGET)
                 .env("PATH", path);
+            // fmi-sys runs bindgen (libclang) for the target; under cargo-zigbuild it does not
+            // find clang's builtin headers nor the system's, so name them (declarations only).
+            let var = "BINDGEN_EXTRA_CLANG_ARGS_x86_64-unknown-linux-gnu";
+            if env::var_os(var).is_none() {
+                if let Some(args) = bindgen_include_args() {
+                    c.env(var, args);
+                }
+            }
             c
         }
         Err(why) => {

@@ -434,6 +434,7 @@ fn observer_data(
         a11: b.a11.clone(),
         a21: b.a21.clone(),
         a_s,
+        omega: tr.omega.clone(),
         k3e: k.k3 + linalg::norm2(&d12),
         k,
         xi21,

@@ -58,6 +58,8 @@ pub struct ObserverData {
     pub a21: DMatrix<f64>,
     /// `A_s = A_j^22 - (T G1)^21`: the model's design.As for the gains of (32).
     pub a_s: DMatrix<f64>,
+    /// `Omega = (C C')^-1`, the weight of e^21 in the decay of (46).
+    pub omega: DMatrix<f64>,
     /// The bounds used (k1..k8, E11, E21).
     pub k: ts_model::model::Bounds,
     /// `k3 + ||D12||`, `D12 = A_j^12 - (T G1)^11`.
@@ -288,7 +290,10 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
             qt.sub(&k2_term).sub(&i1(lambda)),
             p21.lmul(&d.a21.transpose()).scale(-1.0),
         ],
-        vec![p21.rmul(&d.a21).scale(-1.0), q21.sub(&iy(lambda))],
+        vec![
+            p21.rmul(&d.a21).scale(-1.0),
+            q21.sub(&Affine::constant(&d.omega * lambda)),
+        ],
     ]);
     sdp.psd(C46, m46.sub(&Affine::scaled_identity(n1 + ny, delta)));
     let rho = alpha_t.max_ratio();
@@ -396,7 +401,6 @@ pub fn recheck_certificate(d: &ObserverData, c: &ObserverCertificate) -> Vec<Che
     let ny = d.a_s.nrows();
     let (k, lambda, delta) = (&d.k, d.lambda, d.delta);
     let i1 = DMatrix::<f64>::identity(n1, n1);
-    let iy = DMatrix::<f64>::identity(ny, ny);
     let mut out = vec![
         recheck::psd("P21 > 0", &c.p21, delta),
         recheck::psd("Q21 > 0", &c.q21, delta),
@@ -419,7 +423,7 @@ pub fn recheck_certificate(d: &ObserverData, c: &ObserverCertificate) -> Vec<Che
                 Some(&c.q_tilde - k2_term - &i1 * lambda),
                 Some(-(d.a21.transpose() * &c.p21)),
             ],
-            vec![None, Some(&c.q21 - &iy * lambda)],
+            vec![None, Some(&c.q21 - &d.omega * lambda)],
         ],
         &[n1, ny],
     );

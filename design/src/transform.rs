@@ -14,7 +14,11 @@ pub struct Transform {
     /// n_x - n_y: size of the unmeasured part v^11.
     pub n1: usize,
     pub ny: usize,
-    /// `W = (T'T)^(1/2)`, symmetric positive definite (docs/certificate.md, section 4).
+    /// `Omega = (C C')^-1`: the weight of e_v^21 in the observer's decay `lambda (|e^11|^2 +
+    /// e^21' Omega e^21)`, so that the verdict does not depend on the scale of the outputs.
+    pub omega: DMatrix<f64>,
+    /// `W = (T' blkdiag(I, Omega) T)^(1/2)`, symmetric positive definite (docs/certificate.md,
+    /// section 4); `(T'T)^(1/2)` when C has orthonormal rows.
     pub w: DMatrix<f64>,
 }
 
@@ -63,7 +67,7 @@ impl Transform {
         // Project leftnull(R) onto ker C, keep its n1 best-conditioned directions (SVD of
         // M = L (I - C^+ C)): N = W L with W M orthonormal, so [N; C] is well conditioned.
         let cct = c * c.transpose();
-        let pc = c.transpose() * cct.try_inverse().expect("C has full row rank") * c;
+        let pc = c.transpose() * cct.clone().try_inverse().expect("C has full row rank") * c;
         let m = &l * (DMatrix::identity(nx, nx) - pc);
         let n = if n1 == 0 {
             DMatrix::zeros(0, nx)
@@ -92,12 +96,20 @@ impl Transform {
             .clone()
             .try_inverse()
             .ok_or_else(|| DesignError::NoTransform(format!("T = [N; C] is singular: {t}")))?;
-        let w = sym_sqrt(&(t.transpose() * &t));
+        let omega = cct
+            .clone()
+            .try_inverse()
+            .expect("C has full row rank");
+        let omega = (&omega + omega.transpose()) * 0.5;
+        let mut weight = DMatrix::identity(nx, nx);
+        weight.view_mut((n1, n1), (ny, ny)).copy_from(&omega);
+        let w = sym_sqrt(&(t.transpose() * weight * &t));
         Ok(Transform {
             t,
             t_inv,
             n1,
             ny,
+            omega,
             w,
         })
     }

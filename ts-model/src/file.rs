@@ -9,9 +9,11 @@ mod checks;
 mod convert;
 mod locate;
 mod raw;
+mod text;
 
 pub use assemble::{MAX_GRID, MAX_POINTS};
 pub use checks::{DEFAULT_Y_BOX, MEMBERSHIP_TOL};
+pub use text::xml_illegal_char;
 
 use crate::TsModel;
 use std::path::Path;
@@ -40,6 +42,7 @@ pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
         }
     };
     let raw: raw::RawModel = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
+    text::check(text).map_err(wrap)?;
     let model = assemble::assemble(raw, text).map_err(wrap)?;
     checks::check(&model).map_err(wrap)?;
     Ok(model)

@@ -39,8 +39,8 @@ fn platform() -> Result<&'static str> {
 /// The design file bytes to ship and a sentence saying where the gains came from.
 fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, String, String)> {
     if let Some(p) = design {
-        let bytes =
-            std::fs::read(p).with_context(|| format!("cannot read design file {}", p.display()))?;
+        let bytes = ts_model::regular_file::read_regular(p, ts_model::regular_file::MAX_FILE_BYTES)
+            .with_context(|| format!("cannot read design file {}", p.display()))?;
         let origin = p.display().to_string();
         return Ok((bytes, format!("gains from {origin}"), origin));
     }

@@ -62,7 +62,11 @@ pub fn load_model(path: Option<&PathBuf>) -> Result<ts_model::TsModel> {
     match path {
         None => Ok(ts_model::TsModel::paper()),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
+            // Regular files only, non-blocking, capped: a FIFO must not make tsfmu wait.
+            let text = ts_model::regular_file::read_regular_to_string(
+                p,
+                ts_model::regular_file::MAX_FILE_BYTES,
+            )
                 .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
             Ok(ts_model::file::parse_model(
                 &text,

@@ -51,11 +51,13 @@ pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
 /// Read and validate a model file.
 pub fn load_model(path: &Path) -> Result<TsModel, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-        file: file.clone(),
-        field: "file".into(),
-        message: e.to_string(),
-    })?;
+    let text =
+        crate::regular_file::read_regular_to_string(path, crate::regular_file::MAX_FILE_BYTES)
+            .map_err(|e| ModelError {
+                file: file.clone(),
+                field: "file".into(),
+                message: e.to_string(),
+            })?;
     parse_model(&text, &file)
 }
 

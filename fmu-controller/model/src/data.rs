@@ -109,7 +109,9 @@ impl ControllerData {
     pub fn from_resources(dir: &Path) -> Result<ControllerData, DataError> {
         let read = |name: &str| {
             let path = dir.join(name);
-            std::fs::read(&path).map_err(|source| DataError::Read { path, source })
+            // Regular files only, non-blocking, capped: a FIFO must not hang fmi2Instantiate.
+            ts_model::regular_file::read_regular(&path, ts_model::regular_file::MAX_FILE_BYTES)
+                .map_err(|source| DataError::Read { path, source })
         };
         let model_path = dir.join(MODEL_FILE);
         let model_bytes = read(MODEL_FILE)?;

@@ -39,10 +39,13 @@ impl PlantData {
     /// Reads `dir/model.toml`.
     pub fn from_resources(dir: &Path) -> Result<PlantData, DataError> {
         let path = dir.join(MODEL_FILE);
-        let bytes = std::fs::read(&path).map_err(|source| DataError::Read {
-            path: path.clone(),
-            source,
-        })?;
+        // Regular files only, non-blocking, capped: a FIFO must not hang fmi2Instantiate.
+        let bytes =
+            ts_model::regular_file::read_regular(&path, ts_model::regular_file::MAX_FILE_BYTES)
+                .map_err(|source| DataError::Read {
+                    path: path.clone(),
+                    source,
+                })?;
         let text = String::from_utf8(bytes).map_err(|e| DataError::Read {
             path: path.clone(),
             source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),

@@ -169,6 +169,54 @@ impl Snapshot {
     }
 }
 
+/// Every value of a state to be restored must be one the FMU could hold: what fmi2SetReal and
+/// fmi2SetInteger accept (finite, within [min, max]) and finite times, else the state is refused
+/// (issue 12: NaN in a Real or a NaN/inf time used to get in through crafted state bytes).
+impl<M> crate::instance::Inner<M> {
+    pub(crate) fn check_snapshot(&self, s: &Snapshot) -> Result<(), String> {
+        for (what, x) in [
+            ("time", Some(s.time)),
+            ("start time", Some(s.start_time)),
+            ("last successful time", Some(s.last_successful_time)),
+            ("stop time", s.stop_time),
+            ("tolerance", s.tolerance),
+        ] {
+            if let Some(x) = x.filter(|x| !x.is_finite()) {
+                return Err(format!("its {what} is {x}, not a finite number"));
+            }
+        }
+        if let Some(stop) = s.stop_time.filter(|&stop| stop < s.start_time) {
+            return Err(format!(
+                "its stop time {stop} is before its start time {}",
+                s.start_time
+            ));
+        }
+        if let Some(tol) = s.tolerance.filter(|&t| t <= 0.0) {
+            return Err(format!("its tolerance {tol} is not > 0"));
+        }
+        for (k, &x) in s.real.iter().enumerate() {
+            let (lo, hi) = self.real_range[k];
+            let name = &self.real_meta[k].name;
+            if !x.is_finite() {
+                return Err(format!("Real {name} is {x}, not a finite number"));
+            }
+            if x < lo || x > hi {
+                return Err(format!("Real {name} = {x} is outside [min, max] = [{lo}, {hi}]"));
+            }
+        }
+        for (k, &x) in s.integer.iter().enumerate() {
+            let (lo, hi) = self.integer_range[k];
+            if x < lo || x > hi {
+                let name = &self.integer_meta[k].name;
+                return Err(format!(
+                    "Integer {name} = {x} is outside [min, max] = [{lo}, {hi}]"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 struct Reader<'a> {
     b: &'a [u8],
     i: usize,

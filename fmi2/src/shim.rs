@@ -586,6 +586,8 @@ pub unsafe fn set_fmu_state<M: Model>(
 ) -> sys::fmi2Status {
     call::<M>(c, "fmi2SetFMUstate", allowed::FMU_STATE, |_, s| {
         let snap = known_state(s, state)?.clone();
+        s.check_snapshot(&snap)
+            .map_err(|e| bad(format!("refused: {e}")))?;
         s.restore(&snap)?;
         Ok(Status::Ok)
     })
@@ -669,6 +671,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         let data = std::slice::from_raw_parts(bytes.cast::<u8>(), size);
         let snap = Snapshot::deserialize(data, &s.guid, s.counts())
             .map_err(|e| bad(format!("rejected: {e}")))?;
+        s.check_snapshot(&snap)
+            .map_err(|e| bad(format!("rejected: {e}")))?;
         if snap.mode.bit() & allowed::FMU_STATE == 0 {
             return Err(bad(format!(
                 "rejected: the state is in state {:?}",
@@ -750,11 +754,18 @@ pub unsafe fn do_step<M: Model>(
                 "communicationStepSize {h} must be finite and > 0"
             )));
         }
-        // The master's time must be ours up to rounding of its own accumulation.
-        if !t.is_finite() || (t - s.time).abs() > 1e-9 * s.time.abs().max(1.0) {
+        // The master's time must be ours up to rounding of its own accumulation (written so
+        // that a NaN time on either side is a mismatch).
+        if !t.is_finite() || !((t - s.time).abs() <= 1e-9 * s.time.abs().max(1.0)) {
             return Err(bad(format!(
                 "currentCommunicationPoint {t} is not the FMU's time {}",
                 s.time
+            )));
+        }
+        if !(t + h).is_finite() {
+            return Err(bad(format!(
+                "the step from {t:e} by {h:e} ends at {:e}, not a finite time",
+                t + h
             )));
         }
         if let Some(stop) = s.stop_time {

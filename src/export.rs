@@ -101,23 +101,25 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
     println!("{how}");
+    // The FMUs and the SSP are one set: renamed into place only when all are written.
+    let mut set = atomic::FileSet::new();
     let path = args.out.join("controller.fmu");
-    atomic::write(&path, &controller)?;
+    set.stage(&path, &controller)?;
     println!("wrote {} ({} bytes)", path.display(), controller.len());
     match plant {
         Some(bytes) => {
             let path = args.out.join("plant.fmu");
-            atomic::write(&path, &bytes)?;
+            set.stage(&path, &bytes)?;
             println!("wrote {} ({} bytes)", path.display(), bytes.len());
             // Both FMUs wired as the built-in master couples them (src/ssp.rs).
             let ssp = crate::ssp::closed_loop_ssp(&controller, &bytes, &[], &[])?;
             let path = args.out.join("closed_loop.ssp");
-            atomic::write(&path, &ssp)?;
+            set.stage(&path, &ssp)?;
             println!("wrote {} ({} bytes)", path.display(), ssp.len());
         }
         None => println!("model {} has no [plant] section: no plant.fmu", model.name),
     }
-    Ok(())
+    set.commit()
 }
 
 /// The controller .fmu bytes for validated model data and the controller binary.

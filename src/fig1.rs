@@ -9,7 +9,7 @@ use crate::simulate::{self, plot, Source, Trajectory};
 use anyhow::{Context, Result};
 use controller_model::{design_json, published_design, ControllerData};
 use plant_model::PlantData;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use ts_model::design_file::DesignFile;
 use ts_model::TsModel;
 
@@ -29,6 +29,8 @@ pub struct Fig1Args {
 const ORIGIN: &str = "the built-in paper example";
 
 pub fn run(args: &Fig1Args) -> Result<()> {
+    // Every argument is checked before any work (no folder, no file for a bad step).
+    simulate::master::grid(args.step, args.stop)?;
     let model = TsModel::paper();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
@@ -37,8 +39,11 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     let design = ts_design::design(&model, &ts_design::DesignOptions::default())?
         .require_passed()
         .context("designing the controller for the paper example")?;
+    // All seven files are one set: staged next to their final names, renamed when all are
+    // written (the co-simulations run on the staged FMUs).
+    let mut set = atomic::FileSet::new();
     let design_path = out("design.json");
-    atomic::write(&design_path, &design_json(&design.file))?;
+    set.stage(&design_path, &design_json(&design.file))?;
     println!(
         "design:      {} (designed gains, certified; report: `tsfmu design`)",
         design_path.display()
@@ -47,16 +52,22 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     let published = published_design(&model).context("the paper example has published gains")?;
     let plant_path = out("plant.fmu");
     let plant = PlantData::from_text(&model.source, ORIGIN)?;
-    atomic::write(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
+    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
     println!("plant:       {}", plant_path.display());
     let published_path = out("controller.fmu");
-    write_controller(&model, &published, "the published gains", &published_path)?;
+    let published_staged = set.stage(
+        &published_path,
+        &controller_bytes(&model, &published, "the published gains")?,
+    )?;
     println!(
         "controller:  {} (published gains (63)-(64))",
         published_path.display()
     );
     let designed_path = out("controller_designed.fmu");
-    write_controller(&model, &design.file, "design.json", &designed_path)?;
+    let designed_staged = set.stage(
+        &designed_path,
+        &controller_bytes(&model, &design.file, "design.json")?,
+    )?;
     println!("controller:  {} (designed gains)", designed_path.display());
 
     let opts = simulate::SimOptions {
@@ -69,48 +80,48 @@ pub fn run(args: &Fig1Args) -> Result<()> {
         (
             "published gains (63)-(64)",
             &published,
-            &published_path,
+            &published_staged,
             "fig1.csv",
         ),
         (
             "designed gains",
             &design.file,
-            &designed_path,
+            &designed_staged,
             "fig1_designed.csv",
         ),
     ];
     let mut trajs = Vec::new();
     for (label, file, fmu, csv) in runs {
-        let traj = simulate::simulate(fmu, &plant_path, &opts)
+        let traj = simulate::simulate(fmu, &plant_staged, &opts)
             .with_context(|| format!("co-simulating with the {label}"))?;
-        simulate::csv::write_csv(&out(csv), &traj)?;
+        set.stage(&out(csv), simulate::csv::to_csv(&traj)?.as_bytes())?;
         println!("csv:         {} ({label})", out(csv).display());
         summary(label, file, &traj)?;
         trajs.push((label, traj));
     }
     let png = out("fig1.png");
-    plot::write_comparison_png(
-        &png,
+    let png_bytes = plot::render_png(
         "Fig. 1: states of the controlled nonlinear system (59), x(0) = [1, 0.5], x_hat(0) = 0",
-        plot::Run {
-            label: trajs[0].0,
-            traj: &trajs[0].1,
-        },
-        plot::Run {
-            label: trajs[1].0,
-            traj: &trajs[1].1,
-        },
+        &[
+            plot::Run {
+                label: trajs[0].0,
+                traj: &trajs[0].1,
+            },
+            plot::Run {
+                label: trajs[1].0,
+                traj: &trajs[1].1,
+            },
+        ],
     )?;
+    set.stage(&png, &png_bytes)?;
+    set.commit()?;
     println!("figure:      {}", png.display());
     Ok(())
 }
 
-fn write_controller(model: &TsModel, file: &DesignFile, origin: &str, path: &Path) -> Result<()> {
+fn controller_bytes(model: &TsModel, file: &DesignFile, origin: &str) -> Result<Vec<u8>> {
     let data = ControllerData::from_bytes(&model.source, ORIGIN, &design_json(file), origin)?;
-    atomic::write(
-        path,
-        &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?,
-    )
+    controller_fmu(&data, crate::fmu_binaries::CONTROLLER)
 }
 
 /// ||x(t)|| at every row, from the plant's outputs x[i].

@@ -70,14 +70,29 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let (Some(controller), Some(plant)) = (controller, plant) else {
         anyhow::bail!("simulate needs a controller FMU and a plant FMU");
     };
+    // The outputs are checked before the run and written as a set after it.
+    for p in args.csv.iter().chain(args.png.iter()) {
+        crate::atomic::check_output(p)?;
+    }
+    if let (Some(a), Some(b)) = (&args.csv, &args.png) {
+        if a == b {
+            anyhow::bail!("--csv and --png name the same file {}", a.display());
+        }
+    }
     let traj = simulate(controller, plant, &opts)?;
     let wall = started.elapsed().as_secs_f64();
+    let mut outputs = crate::atomic::FileSet::new();
     if let Some(p) = &args.csv {
-        csv::write_csv(p, &traj)?;
+        outputs.stage(p, csv::to_csv(&traj)?.as_bytes())?;
     }
     if let Some(p) = &args.png {
-        plot::write_png(p, &args.title, &traj)?;
+        let run = plot::Run {
+            label: "",
+            traj: &traj,
+        };
+        outputs.stage(p, &plot::render_png(&args.title, &[run])?)?;
     }
+    outputs.commit()?;
     let last = traj.len() - 1;
     let fmt = |v: Vec<(usize, &super::Signal)>| {
         v.iter()

@@ -42,6 +42,7 @@ pub fn to_csv(traj: &Trajectory) -> Result<String> {
 }
 
 /// Writes `traj` to `path` as CSV, whole or not at all.
+#[allow(dead_code)] // the commands stage their outputs as a set (atomic::FileSet)
 pub fn write_csv(path: &Path, traj: &Trajectory) -> Result<()> {
     atomic::write(path, to_csv(traj)?.as_bytes())
 }

@@ -38,6 +38,16 @@ impl Fmu {
             );
         }
         let vars = real_ports(&label, &md.model_variables.variables)?;
+        // The fmi crate's bindings panic on a missing function: check them all first.
+        if let Some(cs) = &md.co_simulation {
+            let rel = import
+                .shared_lib_path(&cs.model_identifier)
+                .map_err(|e| anyhow!("{label}: {e}"))?;
+            let abs = import.archive_path().join(&rel);
+            if abs.exists() {
+                super::symbols::check_fmi2_functions(&label, &rel.display().to_string(), &abs)?;
+            }
+        }
         Ok(Fmu {
             label,
             role: role.to_string(),

@@ -10,6 +10,7 @@ mod fmu_log;
 pub mod master;
 pub mod plot;
 mod progress;
+pub mod symbols;
 pub mod trajectory;
 
 pub use cli::{run as run_cli, SimulateArgs};

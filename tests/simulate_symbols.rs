@@ -43,7 +43,7 @@ fn with_binary(fmu: &Path, to: &Path, edit: impl Fn(&mut Vec<u8>)) {
     let mut edited = 0;
     for k in 0..a.len() {
         let mut e = a.by_index(k).unwrap();
-        let name = e.name().to_string();
+        let name = e.name().unwrap().to_string();
         let mut bytes = Vec::new();
         e.read_to_end(&mut bytes).unwrap();
         if name.starts_with("binaries/") && name.ends_with(".so") {

@@ -61,10 +61,11 @@ def test_same_verdict_and_gains_certify_the_original(cli, originals, tmp_path, n
     except AssertionError as e:
         if orthogonal:
             raise
-        # y' = s y with |s| != 1 rescales the e^21 weight of V2' <= -lambda ||e_v||^2 in both (46)
-        # and (55) (W = (T'T)^(1/2), T's last rows are C): the sound certificate is not invariant
-        # under it (the checker's own SDP shows it on the example too). Reported, not asserted.
-        pytest.xfail(f"output scaling |s| != 1 changes the certificate: {str(e).splitlines()[0]}")
+        # The conditions are invariant under y' = s y (e^21 is weighted by Omega = (C C')^-1, alpha
+        # and E21 scale with s). What can differ is the proof of the bounds: with s = 3 the
+        # rewritten model's coefficients are not exact binary fractions, the symbolic psi = 0 proof
+        # needs exact cancellation, and the interval fallback is loose in 5 dimensions.
+        pytest.xfail(f"output scaling |s| != 1: the bounds' proof differs: {str(e).splitlines()[0]}")
 
 
 def _variant(cli, originals, tmp_path, name, perm, scale):

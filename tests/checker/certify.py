@@ -51,15 +51,16 @@ def observer_sdp(model, st, vals, alpha, lam, E11, E21, p21=None):
         P11 = cp.Variable((n1, n1), symmetric=True)
         Qt = cp.Variable((n1, n1), symmetric=True)
         p11 = cp.Variable()
+        Om = cond.omega_of(model.C)
         M = cp.bmat([[Qt - (2 * vals["k2"] * p11 + lam) * In, -A21.T @ P21],
-                     [-P21 @ A21, Q21 - lam * Iy]])
+                     [-P21 @ A21, Q21 - lam * Om]])
         cons += [_psd(A11.T @ P11 + P11 @ A11 + Qt) << -t * In, P11 >> t * In, Qt >> t * In,
                  P11 << p11 * In, Qt << BIG * In, _psd(M) >> t * np.eye(n1 + ny),
                  k3e * E11 * p11 <= (alpha - c0) * q * (1 - 1e-6)]
         if vals["k6"] > 0:
             cons.append(2 * vals["k6"] * p11 <= lam * E11 * (1 - 1e-6))
     else:
-        cons += [_psd(Q21 - lam * Iy) >> t * Iy]
+        cons += [_psd(Q21 - lam * cond.omega_of(model.C)) >> t * Iy]
     prob = cp.Problem(cp.Maximize(t), cons)
     if not _solve(prob) or t.value is None or t.value <= 0:
         return None, f"observer SDP: no certificate with a positive margin (status {prob.status}, t = {t.value})"
@@ -174,7 +175,7 @@ def certify_gains(model_toml_path, g1, g2, k_list, alpha, lam, p21=None, T=None,
     o, err = observer_sdp(model, st, vals, float(alpha), float(lam), E11, E21, p21)
     if err:
         res.failures.append(err)
-    W = cond.W_of(T)
+    W = cond.W_of(T, model.C)
     c, err2 = controller_sdp(model, W, K, float(lam), vals["k8"])
     if err2:
         res.failures.append(err2)

@@ -39,8 +39,20 @@ def nrm(M):
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
-def W_of(T):
-    W = np.real(sqrtm(T.T @ T))
+def omega_of(C):
+    """Omega = (C C')^-1, the weight of e^21 in the observer's decay (docs/certificate.md)."""
+    C = np.asarray(C, dtype=float)
+    return sym(np.linalg.inv(C @ C.T))
+
+
+def W_of(T, C):
+    """W = (T' blkdiag(I, Omega) T)^(1/2)."""
+    T = np.asarray(T, dtype=float)
+    ny = np.asarray(C).shape[0]
+    n1 = T.shape[0] - ny
+    Wt = np.eye(T.shape[0])
+    Wt[n1:, n1:] = omega_of(C)
+    W = np.real(sqrtm(T.T @ Wt @ T))
     return sym(W)
 
 
@@ -109,9 +121,10 @@ def observer(model, st, used, obs, lam, alpha, E11, E21, delta):
     pe = max(p11, pn)   # the sound term uses ||P11|| <= pe
     # (O3) = (46), sound: 2 k2 ||P11|| I
     k2 = used["k2"]
+    Om = omega_of(model.C)
     M = np.block([[Qt - (2 * k2 * pe + lam) * np.eye(n1), -A21.T @ P21],
-                  [-P21 @ A21, Q21 - lam * np.eye(ny)]]) if n1 else Q21 - lam * np.eye(ny)
-    ge("(46)", emin(M), "lambda_min([[Q~ - 2 k2 ||P11|| I - lambda I, -A21' P21], [*, Q21 - lambda I]]) >=", h)
+                  [-P21 @ A21, Q21 - lam * Om]]) if n1 else Q21 - lam * Om
+    ge("(46)", emin(M), "lambda_min([[Q~ - 2 k2 ||P11|| I - lambda I, -A21' P21], [*, Q21 - lambda Omega]]) >=", h)
     # (O4) alpha (47)
     p21n = nrm(P21)
     r = pn / p21n

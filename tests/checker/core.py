@@ -62,7 +62,7 @@ def verify(model, T, G1, G2, K, alpha, lam, E11, E21, delta, used, obs, ctrl, p2
         res.failures += [str(i) for i in res.items if not i.passed]
         res.passed = False
         return res
-    W = cond.W_of(np.asarray(T, dtype=float))
+    W = cond.W_of(np.asarray(T, dtype=float), model.C)
     if obs is None:
         res.failures.append("observer certificate missing (P11, P21, Q~, Q21, p11): (20)/(25)/(46) not shown")
     else:

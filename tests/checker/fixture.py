@@ -63,7 +63,7 @@ def make_design(model_path, out_path=None, lam=None, alpha=None):
     vals = own_values(m, T)
     E11, E21 = float(m.stated["ev11"]), float(m.stated["ev21"])
     o, err = observer_sdp(m, st, vals, alpha, lam, E11, E21)
-    W = cond.W_of(T)
+    W = cond.W_of(T, m.C)
     c = controller_design(m, W, lam, vals["k8"])
     obs, t_o = o if o else (None, 1.0)
     ctrl, t_c = c if c else (None, 1.0)

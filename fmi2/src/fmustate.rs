@@ -194,9 +194,15 @@ impl<M> crate::instance::Inner<M> {
         if let Some(tol) = s.tolerance.filter(|&t| t <= 0.0) {
             return Err(format!("its tolerance {tol} is not > 0"));
         }
+        let starts = self.start_values.real_values();
         for (k, &x) in s.real.iter().enumerate() {
             let (lo, hi) = self.real_range[k];
             let name = &self.real_meta[k].name;
+            // A non-finite start value (e.g. a limit of +inf meaning "none") is the model's own,
+            // not something fmi2SetReal could have put there: it may come back as it was.
+            if !x.is_finite() && x.to_bits() == starts.get(k).map_or(0, |s| s.to_bits()) {
+                continue;
+            }
             if !x.is_finite() {
                 return Err(format!("Real {name} is {x}, not a finite number"));
             }

@@ -59,7 +59,7 @@ pub(crate) struct Inner<M> {
     pub guid: String,
     pub mode: Mode,
     pub values: Values,
-    start_values: Values,
+    pub(crate) start_values: Values,
     initial_extra: Vec<u8>,
     pub real_meta: Vec<VarMeta>,
     pub integer_meta: Vec<VarMeta>,

@@ -155,7 +155,8 @@ fn truncated_corrupted_or_foreign_bytes_are_rejected() {
             ptr::null(),
             &*a.callbacks,
             0,
-            0,
+            // loggingOn: errors are logged only when logging is on (FMI 2.0, 2.1.5).
+            1,
         )
     };
     assert!(!other.is_null());

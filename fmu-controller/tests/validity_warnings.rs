@@ -187,9 +187,12 @@ fn a_disabled_warning_category_is_not_logged() {
     let cats = [cat.as_ptr()];
     assert_eq!(unsafe { fmi2SetDebugLogging(f.c, 0, 1, cats.as_ptr()) }, OK);
     f.init();
-    // The step still says fmi2Warning, but nothing is logged.
+    // The step still says fmi2Warning, but no warning is logged (the host instantiates with
+    // logging on, so the info messages of instantiate and initialise are there).
     assert_eq!(f.step(0.0, 0.1), WARNING);
-    assert!(f.messages().is_empty(), "{:?}", f.messages());
+    let m = f.messages();
+    assert!(m.iter().all(|(s, _)| *s as u32 != WARNING as u32), "{m:?}");
+    assert!(!m.is_empty(), "logging is on: the info messages are logged");
 }
 
 /// Fig. 1 (published gains, x0 = [1, 0.5], x_hat0 = 0, h = 1 ms, 10 s): the estimate stays in

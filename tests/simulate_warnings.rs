@@ -55,17 +55,13 @@ fn fig1_run_prints_no_warning_and_leaving_the_region_prints_one_per_fmu() {
     // Fig. 1: h = 1 ms, 10 s, x0 = [1, 0.5]: inside the region throughout (max |x_i| = 1.0,
     // 0.54; max |x_hat_i| = 0.13, 0.52), and the published design has no h_max.
     assert_eq!(simulate(&fmus, &[]), Vec::<String>::new());
-    // x2(0) = 2.5 is outside region.x = [-2, 2]: the plant warns after its first step, and
-    // x_hat2, sliding onto y, follows: one line from each FMU, once each.
+    // x2(0) = 2.5 is outside region.x = [-2, 2]: x_hat2, sliding onto y, follows and the
+    // controller warns once; the plant does not warn (its region is the controller's).
     let w = simulate(&fmus, &["--stop", "3", "--set-plant", "x0[2]=2.5"]);
-    assert_eq!(w.len(), 2, "{w:?}");
+    assert_eq!(w.len(), 1, "{w:?}");
     let plant: Vec<_> = w.iter().filter(|l| l.contains("plant FMU")).collect();
     let ctrl: Vec<_> = w.iter().filter(|l| l.contains("controller FMU")).collect();
-    assert_eq!((plant.len(), ctrl.len()), (1, 1), "{w:?}");
-    assert!(
-        plant[0].contains("x[2] = ") && plant[0].contains("region"),
-        "{w:?}"
-    );
+    assert_eq!((plant.len(), ctrl.len()), (0, 1), "{w:?}");
     assert!(
         ctrl[0].contains("x_hat[2] = ") && ctrl[0].contains("region"),
         "{w:?}"

@@ -26,42 +26,6 @@ fn warnings(f: &Inst) -> Vec<String> {
 }
 
 #[test]
-fn x_leaving_the_region_warns_once() {
-    let d = PlantData::paper_default();
-    let guid = d.description().unwrap().info.guid;
-    let l = describe(&d.model).unwrap().2;
-    let f = Inst::new(&guid, None);
-    // x0 = [1, 1.5] and a large positive u: x2 grows past 2 (region.x = [-2, 2]^2).
-    assert_eq!(f.set_reals(&[l.x0 + 1], &[1.5]), OK);
-    f.init();
-    assert_eq!(f.set_reals(&[l.u], &[5.0]), OK);
-    let mut statuses = Vec::new();
-    for k in 0..300 {
-        statuses.push(f.step(k as f64 * H, H));
-    }
-    let first = statuses
-        .iter()
-        .position(|s| *s == WARNING)
-        .unwrap_or_else(|| panic!("no warning: {:?}", f.messages()));
-    assert!(statuses
-        .iter()
-        .enumerate()
-        .all(|(k, s)| *s == if k == first { WARNING } else { OK }));
-    let w = warnings(&f);
-    assert_eq!(w.len(), 1, "{w:?}");
-    assert!(
-        w[0].contains("x[2]") && w[0].contains("[-2, 2]") && w[0].contains("region"),
-        "{}",
-        w[0]
-    );
-    let x = f.reals(&[l.x + 1])[0];
-    assert!(x > 2.0, "{x}");
-    eprintln!("x2 left [-2, 2] after {} steps; x2(0.3) = {x}", first + 1);
-}
-
-/// Fig. 1 (published gains, x0 = [1, 0.5], x_hat0 = 0, h = 1 ms, 10 s, Gauss-Seidel like the
-/// built-in master, the controller from the runtime): x stays in the region, no warning.
-#[test]
 fn fig1_run_does_not_warn() {
     let d = PlantData::paper_default();
     let guid = d.description().unwrap().info.guid;

@@ -77,7 +77,9 @@ impl Fmu {
         let instance_name = format!("{}-{}", self.role, COUNT.fetch_add(1, Ordering::Relaxed));
         let instance = self
             .import
-            .instantiate_cs(&instance_name, false, false)
+            // loggingOn: the FMUs log only enabled categories (FMI 2.0, 2.1.5); the master reports
+            // what they say with their warnings and errors.
+            .instantiate_cs(&instance_name, false, true)
             .map_err(|e| {
                 let logged = said(&fmu_log::take(&instance_name));
                 match e {

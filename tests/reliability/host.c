@@ -7,6 +7,7 @@
  *
  * Exit status: 0 if every call returned what it should, 1 otherwise (with the reason). */
 #include <dlfcn.h>
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -126,7 +127,9 @@ static int cycle(long k, const char *guid, const char *res, int steps, Vr input)
         EXPECT(fmi2DoStep(c, t + 1.0, h, 1), ERROR);
         const char *cat = "logNoSuchCategory";
         EXPECT(fmi2SetDebugLogging(c, 1, 1, &cat), ERROR);
-        x = 1e300; /* a numerical fault: the step is discarded */
+        /* A numerical fault: the state overflows to inf and the step is discarded (the plant
+           integrates any finite state, so 1e300 alone is not enough). */
+        x = DBL_MAX;
         EXPECT(fmi2SetReal(c, &input, 1, &x), OK);
         EXPECT(fmi2DoStep(c, t, h, 1), DISCARD);
         if (k % 2 == 0) {

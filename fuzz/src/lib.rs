@@ -91,7 +91,8 @@ impl<M: Model> Inst<M> {
                 ptr::null(),
                 &*cb,
                 0,
-                0,
+                // loggingOn: errors are logged only when logging is on (FMI 2.0, 2.1.5).
+                1,
             )
         };
         (!c.is_null()).then(|| Inst {

@@ -68,7 +68,7 @@ pub fn load_model(path: Option<&PathBuf>) -> Result<ts_model::TsModel> {
                 p,
                 ts_model::regular_file::MAX_FILE_BYTES,
             )
-                .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
+            .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
             Ok(ts_model::file::parse_model(
                 &text,
                 &p.display().to_string(),

@@ -86,7 +86,12 @@ impl Certificate {
         let first_failure = if !failures.is_empty() {
             obs.first_failure
                 .clone()
-                .or_else(|| conditions.iter().find(|c| !c.passed).map(|c| c.name.clone()))
+                .or_else(|| {
+                    conditions
+                        .iter()
+                        .find(|c| !c.passed)
+                        .map(|c| c.name.clone())
+                })
                 .or_else(|| Some(failures[0].clone()))
         } else {
             None
@@ -260,7 +265,10 @@ fn validity(
                 } else {
                     0.0
                 };
-                limit(m * m / h[(j, j)], format!("region of {}", model.state_names[j]));
+                limit(
+                    m * m / h[(j, j)],
+                    format!("region of {}", model.state_names[j]),
+                );
             }
             if !r.u.is_empty() {
                 // u = -K_z (x - T^-1 e_v): max |k'(x - T^-1 e_v)| = sqrt(c (k'Hk + k'T^-1 Pv^-1 T^-T k)).
@@ -277,7 +285,10 @@ fn validity(
                                 0.0
                             };
                             if q > 0.0 {
-                                limit(ub * ub / q, format!("input range of {}", model.input_names[j]));
+                                limit(
+                                    ub * ub / q,
+                                    format!("input range of {}", model.input_names[j]),
+                                );
                             }
                         }
                     }
@@ -300,9 +311,16 @@ fn validity(
     }
     let (p21min, _) = sym_eig_range(&pv.view((n1, n1), (tr.ny, tr.ny)).into_owned());
     limit(od.k.ev21 * od.k.ev21 * p21min, "E21".into());
-    let (mut level, limited) = limits
-        .into_iter()
-        .fold((f64::INFINITY, String::from("nothing")), |a, b| if b.0 < a.0 { b } else { a });
+    let (mut level, limited) =
+        limits
+            .into_iter()
+            .fold((f64::INFINITY, String::from("nothing")), |a, b| {
+                if b.0 < a.0 {
+                    b
+                } else {
+                    a
+                }
+            });
     if !level.is_finite() {
         level = 0.0;
     }

@@ -123,11 +123,7 @@ pub fn f_il(
     recheck::sym_blocks(
         &[
             vec![Some(gamma), Some(b * &s[l]), Some(h * p.k8)],
-            vec![
-                None,
-                Some(block22_value(p, h)),
-                None,
-            ],
+            vec![None, Some(block22_value(p, h)), None],
             vec![None, None, Some(-&eye * mu)],
         ],
         &[n, n, n],

@@ -860,7 +860,10 @@ impl<const N: usize> Dual<N> {
         for gi in g.iter_mut() {
             *gi = gi.mul(c);
         }
-        Dual { v: self.v.mul(c), g }
+        Dual {
+            v: self.v.mul(c),
+            g,
+        }
     }
 
     /// The k-th variable ranging over `v` (gradient e_k).
@@ -1254,8 +1257,7 @@ pub struct Jet2<const N: usize> {
 
 impl<const N: usize> Jet2<N> {
     fn is_const(&self) -> bool {
-        self.g.iter().all(|g| g.is_zero())
-            && (0..N).all(|i| (i..N).all(|j| self.h[i][j].is_zero()))
+        self.g.iter().all(|g| g.is_zero()) && (0..N).all(|i| (i..N).all(|j| self.h[i][j].is_zero()))
     }
 
     /// Times an interval constant.
@@ -1295,7 +1297,9 @@ impl<const N: usize> Jet2<N> {
         }
         for i in 0..N {
             for j in i..N {
-                r.h[i][j] = self.h[i][j].mul(&d1).add(&self.g[i].mul(&self.g[j]).mul(&d2));
+                r.h[i][j] = self.h[i][j]
+                    .mul(&d1)
+                    .add(&self.g[i].mul(&self.g[j]).mul(&d2));
             }
         }
         r
@@ -1618,7 +1622,6 @@ impl<const N: usize> IScalar for Jet2<N> {
         let refs: Vec<&Self> = deps.iter().collect();
         Jet2::broken(v, Jet2::jump_g(&refs), &refs)
     }
-
 }
 
 #[cfg(test)]
@@ -1628,18 +1631,47 @@ mod enclosure_tests {
 
     /// Every operation, with arguments kept inside its domain by the expression itself.
     const EXPRS: &[&str] = &[
-        "x + u", "x - u", "x * u", "x / (u^2 + 1)", "-x", "x^2", "x^3", "u^-2 + x",
-        "pow(x^2 + 1, u)", "abs(x)^1.5", "sin(x * 1.7 + u)", "cos(x - u)", "tan(x / 2)",
-        "asin(x / 4)", "acos(u / 4)", "atan(x * u)", "sinh(x)", "cosh(u)", "tanh(x + u)",
-        "exp(x - u)", "ln(x^2 + 0.5)", "log10(u^2 + 0.1)", "sqrt(abs(x) + 0.1)", "abs(x - u)",
-        "sign(x - u)", "floor(x)", "ceil(u)", "atan2(x, u)", "min(x, u)", "max(x, -u, 0.5)",
-        "(sin(x) + 1) / 2 * (1 - tanh(u)) / 2", "x * sin(x) - u * cos(x) + exp(-x^2)",
+        "x + u",
+        "x - u",
+        "x * u",
+        "x / (u^2 + 1)",
+        "-x",
+        "x^2",
+        "x^3",
+        "u^-2 + x",
+        "pow(x^2 + 1, u)",
+        "abs(x)^1.5",
+        "sin(x * 1.7 + u)",
+        "cos(x - u)",
+        "tan(x / 2)",
+        "asin(x / 4)",
+        "acos(u / 4)",
+        "atan(x * u)",
+        "sinh(x)",
+        "cosh(u)",
+        "tanh(x + u)",
+        "exp(x - u)",
+        "ln(x^2 + 0.5)",
+        "log10(u^2 + 0.1)",
+        "sqrt(abs(x) + 0.1)",
+        "abs(x - u)",
+        "sign(x - u)",
+        "floor(x)",
+        "ceil(u)",
+        "atan2(x, u)",
+        "min(x, u)",
+        "max(x, -u, 0.5)",
+        "(sin(x) + 1) / 2 * (1 - tanh(u)) / 2",
+        "x * sin(x) - u * cos(x) + exp(-x^2)",
     ];
 
     struct Lcg(u64);
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
     }
@@ -1661,10 +1693,19 @@ mod enclosure_tests {
             for _ in 0..300 {
                 let c = [rng.next() * 6.0 - 3.0, rng.next() * 6.0 - 3.0];
                 let w = [rng.next().powi(3) * 2.0, rng.next().powi(3) * 2.0];
-                let bx = [Interval::new(c[0] - w[0], c[0] + w[0]), Interval::new(c[1] - w[1], c[1] + w[1])];
+                let bx = [
+                    Interval::new(c[0] - w[0], c[0] + w[0]),
+                    Interval::new(c[1] - w[1], c[1] + w[1]),
+                ];
                 let vi = e.eval_with(&bx, &mut stack_i);
-                let vd = e.eval_with(&[Dual::<2>::var(bx[0], 0), Dual::<2>::var(bx[1], 1)], &mut stack_d);
-                let vj = e.eval_with(&[Jet2::<2>::var(bx[0], 0), Jet2::<2>::var(bx[1], 1)], &mut stack_j);
+                let vd = e.eval_with(
+                    &[Dual::<2>::var(bx[0], 0), Dual::<2>::var(bx[1], 1)],
+                    &mut stack_d,
+                );
+                let vj = e.eval_with(
+                    &[Jet2::<2>::var(bx[0], 0), Jet2::<2>::var(bx[1], 1)],
+                    &mut stack_j,
+                );
                 for _ in 0..5 {
                     let p = [
                         (bx[0].lo + rng.next() * (bx[0].hi - bx[0].lo)).clamp(bx[0].lo, bx[0].hi),
@@ -1675,39 +1716,64 @@ mod enclosure_tests {
                         continue;
                     }
                     for enc in [vi, vd.v, vj.v] {
-                        assert!(enc.is_nan() || enc.contains(v), "{src} at {p:?} in {bx:?}: {v} not in {enc:?}");
+                        assert!(
+                            enc.is_nan() || enc.contains(v),
+                            "{src} at {p:?} in {bx:?}: {v} not in {enc:?}"
+                        );
                     }
                     // Gradient and Hessian by central differences (kept away from the box edge
                     // and only where the function is smooth enough for them to be accurate).
                     let h = 1e-5;
-                    let inside = (0..2).all(|k| p[k] - 2.0 * h >= bx[k].lo && p[k] + 2.0 * h <= bx[k].hi);
+                    let inside =
+                        (0..2).all(|k| p[k] - 2.0 * h >= bx[k].lo && p[k] + 2.0 * h <= bx[k].hi);
                     if !inside {
                         continue;
                     }
                     let at = |dx: f64, du: f64| f([p[0] + dx, p[1] + du]);
-                    let g = [(at(h, 0.0) - at(-h, 0.0)) / (2.0 * h), (at(0.0, h) - at(0.0, -h)) / (2.0 * h)];
-                    if !(g[0].is_finite() && g[1].is_finite()) || g[0].abs() > 1e4 || g[1].abs() > 1e4 {
+                    let g = [
+                        (at(h, 0.0) - at(-h, 0.0)) / (2.0 * h),
+                        (at(0.0, h) - at(0.0, -h)) / (2.0 * h),
+                    ];
+                    if !(g[0].is_finite() && g[1].is_finite())
+                        || g[0].abs() > 1e4
+                        || g[1].abs() > 1e4
+                    {
                         continue;
                     }
                     for k in 0..2 {
                         if !vd.g[k].is_nan() {
-                            assert!(within(g[k], &vd.g[k], 1e-4), "{src}: d/d{k} = {} not in {:?} at {p:?} in {bx:?}", g[k], vd.g[k]);
+                            assert!(
+                                within(g[k], &vd.g[k], 1e-4),
+                                "{src}: d/d{k} = {} not in {:?} at {p:?} in {bx:?}",
+                                g[k],
+                                vd.g[k]
+                            );
                         }
                         if !vj.g[k].is_nan() {
-                            assert!(within(g[k], &vj.g[k], 1e-4), "{src}: jet d/d{k} = {} not in {:?}", g[k], vj.g[k]);
+                            assert!(
+                                within(g[k], &vj.g[k], 1e-4),
+                                "{src}: jet d/d{k} = {} not in {:?}",
+                                g[k],
+                                vj.g[k]
+                            );
                         }
                     }
                     let hh = 1e-3;
-                    let inside2 = (0..2).all(|k| p[k] - 2.0 * hh >= bx[k].lo && p[k] + 2.0 * hh <= bx[k].hi);
+                    let inside2 =
+                        (0..2).all(|k| p[k] - 2.0 * hh >= bx[k].lo && p[k] + 2.0 * hh <= bx[k].hi);
                     if inside2 {
                         let a = |dx: f64, du: f64| f([p[0] + dx, p[1] + du]);
                         let hxx = (a(hh, 0.0) - 2.0 * a(0.0, 0.0) + a(-hh, 0.0)) / (hh * hh);
                         let huu = (a(0.0, hh) - 2.0 * a(0.0, 0.0) + a(0.0, -hh)) / (hh * hh);
-                        let hxu = (a(hh, hh) - a(hh, -hh) - a(-hh, hh) + a(-hh, -hh)) / (4.0 * hh * hh);
+                        let hxu =
+                            (a(hh, hh) - a(hh, -hh) - a(-hh, hh) + a(-hh, -hh)) / (4.0 * hh * hh);
                         for (val, (i, j)) in [(hxx, (0, 0)), (huu, (1, 1)), (hxu, (0, 1))] {
                             let enc = vj.hess(i, j);
                             if val.is_finite() && val.abs() < 1e3 && !enc.is_nan() {
-                                assert!(within(val, &enc, 1e-2), "{src}: H{i}{j} = {val} not in {enc:?} at {p:?} in {bx:?}");
+                                assert!(
+                                    within(val, &enc, 1e-2),
+                                    "{src}: H{i}{j} = {val} not in {enc:?} at {p:?} in {bx:?}"
+                                );
                             }
                         }
                     }
@@ -1730,7 +1796,10 @@ mod enclosure_tests {
                 let enc = e.eval_with(&[Interval::point(p[0]), Interval::point(p[1])], &mut stack);
                 if v.is_finite() && !enc.is_nan() {
                     assert!(enc.contains(v), "{src} at {p:?}: {v} not in {enc:?}");
-                    assert!(enc.hi - enc.lo <= 1e-12 * (1.0 + v.abs()), "{src} at {p:?}: {enc:?} too wide");
+                    assert!(
+                        enc.hi - enc.lo <= 1e-12 * (1.0 + v.abs()),
+                        "{src} at {p:?}: {enc:?} too wide"
+                    );
                 }
             }
         }

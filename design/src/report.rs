@@ -312,7 +312,9 @@ impl fmt::Display for Design {
                 v.level, v.level_limited_by, v.semi_axes
             )?;
             if v.h_max_computed {
-                let show = |h: Option<f64>| h.map_or("1 s (the whole scan)".to_string(), |h| format!("{h:.4e} s"));
+                let show = |h: Option<f64>| {
+                    h.map_or("1 s (the whole scan)".to_string(), |h| format!("{h:.4e} s"))
+                };
                 writeln!(
                     f,
                     "  sampled loop stable at every vertex for h < {} (Gauss-Seidel), {} (Jacobi)",

@@ -542,7 +542,8 @@ fn affine_in_u(st: &Setup) -> bool {
         Deg::Const
     };
     let ts = h.mul(&lin);
-    st.f.iter().all(|f| Ord::max(ev(f, &env), ts) <= Deg::Affine)
+    st.f.iter()
+        .all(|f| Ord::max(ev(f, &env), ts) <= Deg::Affine)
         && st.xi.iter().all(|x| ev(x, &env) <= Deg::Affine)
 }
 
@@ -862,12 +863,24 @@ impl<'s, 'a, const N: usize, B: BoxScalar> Assess<'s, 'a, N, B> {
         } else {
             Self::centered(&self.pw.g, &self.dw.g, &self.jg, None, r, 0..nx, &mut m);
             leaf.m8 = ratio(&m);
-            Self::centered(&self.pw.psi, &self.dw.psi, &self.jpsi, None, r, 0..nx, &mut m);
+            Self::centered(
+                &self.pw.psi,
+                &self.dw.psi,
+                &self.jpsi,
+                None,
+                r,
+                0..nx,
+                &mut m,
+            );
             leaf.p8 = ratio(&m);
         }
         let cx = (0..nx).map(|k| c[k] * c[k]).sum::<f64>().sqrt();
         if cx > 0.0 {
-            leaf.lb8 = (0..nx).map(|k| self.pw.g[k].v.mid().powi(2)).sum::<f64>().sqrt() / cx;
+            leaf.lb8 = (0..nx)
+                .map(|k| self.pw.g[k].v.mid().powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / cx;
         }
 
         // k1: J_y xi = J_S xi C_S^-1.
@@ -1134,9 +1147,17 @@ fn run<const N: usize, B: BoxScalar>(st: &Setup, opts: &Options) -> Result<Rigor
         a.dual(&lo, &hi);
         boxes += 1;
         let unread = (0..nx).filter(|k| !sel.contains(k)).collect::<Vec<_>>();
-        if !a.dw.xi.iter().all(|q| unread.iter().all(|&k| q.grad(k).is_zero())) {
+        if !a
+            .dw
+            .xi
+            .iter()
+            .all(|q| unread.iter().all(|&k| q.grad(k).is_zero()))
+        {
             k1_why = Some("not provable: xi depends on states C does not read".into());
-        } else if !sel.iter().all(|&k| st.xbox[k][0] <= 0.0 && 0.0 <= st.xbox[k][1]) {
+        } else if !sel
+            .iter()
+            .all(|&k| st.xbox[k][0] <= 0.0 && 0.0 <= st.xbox[k][1])
+        {
             k1_why = Some("not provable: the region does not contain y = 0".into());
         } else if !vanishes(&mut a, Which::Xi, &xl, &xh, vertices.as_deref()) {
             k1_why = Some("not provable: xi is not proved zero at y = 0".into());
@@ -1299,7 +1320,10 @@ fn run<const N: usize, B: BoxScalar>(st: &Setup, opts: &Options) -> Result<Rigor
                 let m = maxof(|l| l.m8);
                 let g = maxof(|l| l.g8);
                 best = if m <= g {
-                    (m, "g(0,u) = 0; mean value on boxes at 0, ||g||/||x|| elsewhere".into())
+                    (
+                        m,
+                        "g(0,u) = 0; mean value on boxes at 0, ||g||/||x|| elsewhere".into(),
+                    )
                 } else {
                     (g, "g(0,u) = 0; mean value, sup ||J_x g||".into())
                 };

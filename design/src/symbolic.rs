@@ -342,10 +342,7 @@ pub fn analyse(model: &TsModel) -> Exactness {
         };
     }
     if let Err(e) = memberships_in_unit(model) {
-        return Exactness {
-            xi_linear,
-            ..no(e)
-        };
+        return Exactness { xi_linear, ..no(e) };
     }
     for k in 0..nx {
         let Some(f) = eval(&plant.f[k], &env) else {
@@ -375,9 +372,10 @@ pub fn analyse(model: &TsModel) -> Exactness {
     }
     Exactness {
         psi_zero: true,
-        reason: "f = sum_i h_i (A_i x + B_i u) identically (memberships sum to 1 and lie in [0, 1] \
+        reason:
+            "f = sum_i h_i (A_i x + B_i u) identically (memberships sum to 1 and lie in [0, 1] \
                  on the region)"
-            .into(),
+                .into(),
         xi_linear,
     }
 }

@@ -96,10 +96,7 @@ impl Transform {
             .clone()
             .try_inverse()
             .ok_or_else(|| DesignError::NoTransform(format!("T = [N; C] is singular: {t}")))?;
-        let omega = cct
-            .clone()
-            .try_inverse()
-            .expect("C has full row rank");
+        let omega = cct.clone().try_inverse().expect("C has full row rank");
         let omega = (&omega + omega.transpose()) * 0.5;
         let mut weight = DMatrix::identity(nx, nx);
         weight.view_mut((n1, n1), (ny, ny)).copy_from(&omega);

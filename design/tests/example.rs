@@ -17,7 +17,12 @@ fn opts() -> DesignOptions {
 }
 
 /// The observer data of `d` with other bounds, lambda and alpha.
-fn odata(d: &ts_design::Design, k: ts_model::model::Bounds, lambda: f64, alpha: f64) -> ObserverData {
+fn odata(
+    d: &ts_design::Design,
+    k: ts_model::model::Bounds,
+    lambda: f64,
+    alpha: f64,
+) -> ObserverData {
     ObserverData {
         k3e: k.k3,
         xi21: k.k1 * d.bounds.y_max.unwrap(),
@@ -75,14 +80,12 @@ fn observer_47_with_stated_bounds_is_infeasible_for_every_lambda() {
     assert!(why.contains("A_j^11 + k2 I Hurwitz"), "{why}");
     assert!(!d.passed());
     // Stated k5 = 1 is below the proved bound 2, and the observer fails at (46) first.
-    assert!(
-        d.failures[0].starts_with("bound k5"),
-        "{:?}",
-        d.failures
-    );
+    assert!(d.failures[0].starts_with("bound k5"), "{:?}", d.failures);
     assert_eq!(d.observer.first_failure.as_deref(), Some("(46)"));
     assert!(
-        d.failures.iter().any(|f| f.contains("observer condition (46)")),
+        d.failures
+            .iter()
+            .any(|f| f.contains("observer condition (46)")),
         "{:?}",
         d.failures
     );
@@ -92,7 +95,10 @@ fn observer_47_with_stated_bounds_is_infeasible_for_every_lambda() {
     ));
     // The report names the first condition, in the proof's order, that cannot hold.
     let text = d.to_string();
-    assert!(text.contains("(46) is the first condition in the proof's order"), "{text}");
+    assert!(
+        text.contains("(46) is the first condition in the proof's order"),
+        "{text}"
+    );
     for lambda in [1e-3, 1.0, 10.0, 1e3] {
         let o = observer::solve(&odata(&d, m.bounds, lambda, 16.0));
         assert!(o.status.is_infeasible(), "lambda {lambda}: {:?}", o.status);

@@ -19,13 +19,21 @@ fn run(m: &TsModel) -> (Rigorous, DMatrix<f64>, usize, f64) {
     let c0 = cpu_ms();
     let r = rigorous(m, &tr.t, n1).unwrap();
     let ms = t0.elapsed().as_secs_f64() * 1e3;
-    eprintln!("{}: {r:#?} in {ms:.1} ms wall, {:.0} ms cpu", m.name, cpu_ms() - c0);
+    eprintln!(
+        "{}: {r:#?} in {ms:.1} ms wall, {:.0} ms cpu",
+        m.name,
+        cpu_ms() - c0
+    );
     (r, tr.t.clone(), n1, ms)
 }
 
 fn paper_with(from: &str, to: &str) -> TsModel {
     let text = ts_model::PAPER_EXAMPLE_TOML.replace(from, to);
-    assert_ne!(text, ts_model::PAPER_EXAMPLE_TOML, "{from} not in the paper example");
+    assert_ne!(
+        text,
+        ts_model::PAPER_EXAMPLE_TOML,
+        "{from} not in the paper example"
+    );
     parse_model(&text, "paper-variant.toml").unwrap()
 }
 
@@ -46,11 +54,19 @@ fn paper_example() {
 fn paper_example_with_a_larger_budget_is_tighter() {
     let m = TsModel::paper();
     let tr = Transform::new(&m.c, &m.r).unwrap();
-    let o = Options { budget: 12_000, ..Options::default() };
+    let o = Options {
+        budget: 12_000,
+        ..Options::default()
+    };
     let r = rigorous_with(&m, &tr.t, 1, &o).unwrap();
     eprintln!("{r:#?}");
     assert!(r.k8.value >= 0.5 && r.k8.value <= 0.5 + 1e-2, "{:?}", r.k8);
-    assert!(r.k6.value <= 2e-3 && r.k7.value <= 1e-2, "{:?} {:?}", r.k6, r.k7);
+    assert!(
+        r.k6.value <= 2e-3 && r.k7.value <= 1e-2,
+        "{:?} {:?}",
+        r.k6,
+        r.k7
+    );
     assert!(r.k1.value <= 0.5 + 1e-6);
 }
 
@@ -66,12 +82,20 @@ fn three_state_example() {
 #[test]
 fn psi_nonzero_is_bounded_from_above() {
     // psi_1 = 0.1 sin(x1) with x1 in [-2, 2]: sup ||(T psi)^11|| = 0.1 (T = I, n1 = 1).
-    let m = paper_with("\"-x1 + (3 + sin(x2)) / 2 * x2\"", "\"-x1 + (3 + sin(x2)) / 2 * x2 + 0.1 * sin(x1)\"");
+    let m = paper_with(
+        "\"-x1 + (3 + sin(x2)) / 2 * x2\"",
+        "\"-x1 + (3 + sin(x2)) / 2 * x2 + 0.1 * sin(x1)\"",
+    );
     let (r, t, n1, _) = run(&m);
     assert_eq!((t.clone(), n1), (DMatrix::identity(2, 2), 1));
     let sampled = ts_model::psi::max_psi(&m).unwrap();
     assert!(sampled.max_abs[0] > 0.099, "{sampled:?}");
-    assert!(r.k6.value >= sampled.max_abs[0], "{:?} vs sampled {}", r.k6, sampled.max_abs[0]);
+    assert!(
+        r.k6.value >= sampled.max_abs[0],
+        "{:?} vs sampled {}",
+        r.k6,
+        sampled.max_abs[0]
+    );
     assert!(r.k6.value >= 0.1 && r.k6.value <= 0.2, "{:?}", r.k6);
     // psi(0, u) = 0 still (sin 0 = 0): k8 >= 0.5 and finite.
     assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
@@ -79,10 +103,17 @@ fn psi_nonzero_is_bounded_from_above() {
 
 #[test]
 fn region_without_the_origin_gives_no_k8() {
-    let m = paper_with("x = [[-2.0, 2.0], [-2.0, 2.0]]", "x = [[0.5, 2.0], [-2.0, 2.0]]");
+    let m = paper_with(
+        "x = [[-2.0, 2.0], [-2.0, 2.0]]",
+        "x = [[0.5, 2.0], [-2.0, 2.0]]",
+    );
     let (r, _, _, _) = run(&m);
     assert!(r.k8.value.is_infinite(), "{:?}", r.k8);
-    assert!(r.k8.method.contains("does not contain x = 0"), "{}", r.k8.method);
+    assert!(
+        r.k8.method.contains("does not contain x = 0"),
+        "{}",
+        r.k8.method
+    );
     assert!(r.k6.value.is_finite());
 }
 
@@ -90,15 +121,27 @@ fn region_without_the_origin_gives_no_k8() {
 fn xi_not_vanishing_gives_no_k8_and_no_k1() {
     let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x2 + 0.01\"]");
     let (r, _, _, _) = run(&m);
-    assert!(r.k8.value.is_infinite() && r.k8.method.contains("not proved zero"), "{:?}", r.k8);
-    assert!(r.k1.value.is_infinite() && r.k1.method.contains("not proved zero"), "{:?}", r.k1);
+    assert!(
+        r.k8.value.is_infinite() && r.k8.method.contains("not proved zero"),
+        "{:?}",
+        r.k8
+    );
+    assert!(
+        r.k1.value.is_infinite() && r.k1.method.contains("not proved zero"),
+        "{:?}",
+        r.k1
+    );
 }
 
 #[test]
 fn xi_on_an_unmeasured_state_gives_no_k1() {
     let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x1\"]");
     let (r, _, _, _) = run(&m);
-    assert!(r.k1.value.is_infinite() && r.k1.method.contains("does not read"), "{:?}", r.k1);
+    assert!(
+        r.k1.value.is_infinite() && r.k1.method.contains("does not read"),
+        "{:?}",
+        r.k1
+    );
     // k8 still holds: ||R xi|| = 0.5 |x1| <= 0.5 ||x||.
     assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
 }
@@ -141,7 +184,10 @@ fn budget_sweep() {
         let tr = Transform::new(&m.c, &m.r).unwrap();
         let n1 = m.nx() - m.ny();
         for budget in [300, 1000, 4000] {
-            let o = Options { budget, ..Options::default() };
+            let o = Options {
+                budget,
+                ..Options::default()
+            };
             let t0 = Instant::now();
             let c0 = cpu_ms();
             let r = rigorous_with(&m, &tr.t, n1, &o).unwrap();
@@ -179,25 +225,58 @@ fn chain_model(n: usize) -> TsModel {
     };
     let mat = |i: usize| {
         let rows: Vec<String> = (0..n)
-            .map(|r| format!("[{}]", (0..n).map(|c| format!("{:.1}", a(i, r, c))).collect::<Vec<_>>().join(", ")))
+            .map(|r| {
+                format!(
+                    "[{}]",
+                    (0..n)
+                        .map(|c| format!("{:.1}", a(i, r, c)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
             .collect();
         format!("[{}]", rows.join(", "))
     };
     let b = |i: usize| {
-        let rows: Vec<String> = (0..n).map(|r| if r == n - 1 { format!("[{:.1}]", 1.0 + i as f64) } else { "[0.0]".into() }).collect();
+        let rows: Vec<String> = (0..n)
+            .map(|r| {
+                if r == n - 1 {
+                    format!("[{:.1}]", 1.0 + i as f64)
+                } else {
+                    "[0.0]".into()
+                }
+            })
+            .collect();
         format!("[{}]", rows.join(", "))
     };
     let row = |i: usize, r: usize| {
-        let mut t: Vec<String> = (0..n).filter(|&c| a(i, r, c) != 0.0).map(|c| format!("{:.1} * x{}", a(i, r, c), c + 1)).collect();
+        let mut t: Vec<String> = (0..n)
+            .filter(|&c| a(i, r, c) != 0.0)
+            .map(|c| format!("{:.1} * x{}", a(i, r, c), c + 1))
+            .collect();
         if r == n - 1 {
             t.push(format!("{:.1} * u", 1.0 + i as f64));
         }
         format!("({})", t.join(" + "))
     };
     let f: Vec<String> = (0..n)
-        .map(|r| format!("\"(1 + sin(x{n})) / 2 * {} + (1 - (1 + sin(x{n})) / 2) * {}\"", row(0, r), row(1, r)))
+        .map(|r| {
+            format!(
+                "\"(1 + sin(x{n})) / 2 * {} + (1 - (1 + sin(x{n})) / 2) * {}\"",
+                row(0, r),
+                row(1, r)
+            )
+        })
         .collect();
-    let c: Vec<String> = (0..n).map(|k| if k == n - 1 { "1.0".into() } else { "0.0".into() }).collect();
+    let c: Vec<String> = (0..n)
+        .map(|k| {
+            if k == n - 1 {
+                "1.0".into()
+            } else {
+                "0.0".into()
+            }
+        })
+        .collect();
     let text = format!(
         r#"name = "chain{n}"
 states = [{st}]
@@ -242,9 +321,17 @@ x = [{xr}]
 u = [[-5.0, 5.0]]
 points = 3
 "#,
-        st = states.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", "),
+        st = states
+            .iter()
+            .map(|s| format!("\"{s}\""))
+            .collect::<Vec<_>>()
+            .join(", "),
         c = c.join(", "),
-        r = c.iter().map(|v| format!("[{v}]")).collect::<Vec<_>>().join(", "),
+        r = c
+            .iter()
+            .map(|v| format!("[{v}]"))
+            .collect::<Vec<_>>()
+            .join(", "),
         a0 = mat(0),
         a1 = mat(1),
         b0 = b(0),

@@ -7,7 +7,11 @@ use ts_model::TsModel;
 
 fn paper_with(from: &str, to: &str) -> TsModel {
     let text = ts_model::PAPER_EXAMPLE_TOML.replace(from, to);
-    assert_ne!(text, ts_model::PAPER_EXAMPLE_TOML, "{from} not in the paper example");
+    assert_ne!(
+        text,
+        ts_model::PAPER_EXAMPLE_TOML,
+        "{from} not in the paper example"
+    );
     parse_model(&text, "paper-variant.toml").unwrap()
 }
 

@@ -207,7 +207,9 @@ impl<M> crate::instance::Inner<M> {
                 return Err(format!("Real {name} is {x}, not a finite number"));
             }
             if x < lo || x > hi {
-                return Err(format!("Real {name} = {x} is outside [min, max] = [{lo}, {hi}]"));
+                return Err(format!(
+                    "Real {name} = {x} is outside [min, max] = [{lo}, {hi}]"
+                ));
             }
         }
         for (k, &x) in s.integer.iter().enumerate() {

@@ -1138,7 +1138,10 @@ mod tests {
                 let u = 2.5 - 0.0971 * k as f64;
                 let a = e.eval(&[x, u]);
                 let b = e.eval_with(&[x, u], &mut stack);
-                assert!(a == b || (a.is_nan() && b.is_nan()), "{src} at {x}, {u}: {a} vs {b}");
+                assert!(
+                    a == b || (a.is_nan() && b.is_nan()),
+                    "{src} at {x}, {u}: {a} vs {b}"
+                );
             }
         }
     }

@@ -7,7 +7,10 @@ use ts_model::file::parse_model;
 use ts_model::PAPER_EXAMPLE_TOML;
 
 fn edit(from: &str, to: &str) -> String {
-    assert!(PAPER_EXAMPLE_TOML.contains(from), "paper.toml has no {from:?}");
+    assert!(
+        PAPER_EXAMPLE_TOML.contains(from),
+        "paper.toml has no {from:?}"
+    );
     PAPER_EXAMPLE_TOML.replacen(from, to, 1)
 }
 
@@ -62,8 +65,16 @@ fn control_characters_in_every_text_field() {
             "states[1]",
         ),
         ("inputs = [\"u\"]", "inputs = [\"u\\uFFFE\"]", "inputs[0]"),
-        ("outputs = [\"y\"]", "outputs = [\"\\u0000y\"]", "outputs[0]"),
-        ("names = [\"z\"]", "names = [\"z\\u0003\"]", "premise.names[0]"),
+        (
+            "outputs = [\"y\"]",
+            "outputs = [\"\\u0000y\"]",
+            "outputs[0]",
+        ),
+        (
+            "names = [\"z\"]",
+            "names = [\"z\\u0003\"]",
+            "premise.names[0]",
+        ),
         (
             "expressions = [\"y\"]",
             "expressions = [\"y\\u0004\"]",
@@ -74,7 +85,11 @@ fn control_characters_in_every_text_field() {
             "membership = \"1 - (sin(z) + 1) / 2\\u0005\"",
             "rules[1].membership",
         ),
-        ("xi = [\"c * x2\"]", "xi = [\"c * x2\\u0006\"]", "plant.xi[0]"),
+        (
+            "xi = [\"c * x2\"]",
+            "xi = [\"c * x2\\u0006\"]",
+            "plant.xi[0]",
+        ),
         (
             "parameters = { c = 0.5 }",
             "parameters = { \"c\\u0007\" = 0.5 }",
@@ -84,7 +99,9 @@ fn control_characters_in_every_text_field() {
     for (from, to, field) in cases {
         let code = format!(
             "U+{:04X}",
-            to.split("\\u").nth(1).map_or(0, |h| u32::from_str_radix(&h[..4], 16).unwrap())
+            to.split("\\u")
+                .nth(1)
+                .map_or(0, |h| u32::from_str_radix(&h[..4], 16).unwrap())
         );
         refused(&edit(from, to), field, &code);
     }
@@ -112,7 +129,16 @@ fn the_line_of_the_field_is_given() {
 #[test]
 fn legal_text_is_accepted() {
     // Tab, LF, CR, U+FFFD, non-BMP and other non-ASCII text are XML 1.0 characters.
-    for ok in ["\\t", "\\n", "\\r", "\\uFFFD", "\\U0001F600", "é ü Δ", "\\u007F", "\\uE000"] {
+    for ok in [
+        "\\t",
+        "\\n",
+        "\\r",
+        "\\uFFFD",
+        "\\U0001F600",
+        "é ü Δ",
+        "\\u007F",
+        "\\uE000",
+    ] {
         let text = edit(DESCRIPTION, &format!("{DESCRIPTION} {ok}"));
         if let Err(e) = parse_model(&text, "m.toml") {
             panic!("{ok}: {e}");

@@ -4,6 +4,7 @@
 //! fields, then an FNV-1a 64 checksum of all preceding bytes; integers little-endian, f64 as bits.
 //! Anything truncated, corrupted, of another version or of another FMU is rejected with a reason.
 
+use crate::instance::{Clock, InstanceState};
 use crate::mode::Mode;
 
 pub(crate) const MAGIC: &[u8; 8] = b"TSFMU2S\0";
@@ -13,13 +14,7 @@ pub(crate) const VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Snapshot {
     pub mode: Mode,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub tolerance: Option<f64>,
-    pub last_successful_time: f64,
-    pub dirty: bool,
-    pub terminated: bool,
+    pub clock: Clock,
     pub real: Vec<f64>,
     pub integer: Vec<i32>,
     pub boolean: Vec<bool>,
@@ -36,31 +31,48 @@ pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// Recomputes the trailing checksum of serialized bytes (test hosts edit bytes, then reseal).
+#[cfg(any(test, feature = "testing"))]
+pub(crate) fn reseal(bytes: &mut [u8]) {
+    let Some(n) = bytes.len().checked_sub(CHECKSUM_LEN) else {
+        return;
+    };
+    let sum = fnv1a64(&bytes[..n]);
+    bytes[n..].copy_from_slice(&sum.to_le_bytes());
+}
+
+/// Bytes of the magic, the format version and the checksum: the least a state can have.
+const MAGIC_LEN: usize = 8;
+const VERSION_LEN: usize = 4;
+const CHECKSUM_LEN: usize = 8;
+
 fn put_u32(out: &mut Vec<u8>, x: usize) {
     out.extend_from_slice(&(x as u32).to_le_bytes());
 }
 
 impl Snapshot {
     pub fn serialize(&self, guid: &str) -> Vec<u8> {
+        // 64 covers the fixed-size fields (header, mode, flags, 5 times, 4 counts, checksum).
         let mut o = Vec::with_capacity(
             64 + guid.len() + 8 * self.real.len() + 4 * self.integer.len() + self.extra.len(),
         );
+        let c = &self.clock;
         o.extend_from_slice(MAGIC);
         o.extend_from_slice(&VERSION.to_le_bytes());
         put_u32(&mut o, guid.len());
         o.extend_from_slice(guid.as_bytes());
         o.push(self.mode.to_u8());
-        let flags = self.dirty as u8
-            | (self.terminated as u8) << 1
-            | (self.stop_time.is_some() as u8) << 2
-            | (self.tolerance.is_some() as u8) << 3;
+        let flags = c.dirty as u8
+            | (c.terminated as u8) << 1
+            | (c.stop_time.is_some() as u8) << 2
+            | (c.tolerance.is_some() as u8) << 3;
         o.push(flags);
         for x in [
-            self.time,
-            self.start_time,
-            self.stop_time.unwrap_or(0.0),
-            self.tolerance.unwrap_or(0.0),
-            self.last_successful_time,
+            c.time,
+            c.start_time,
+            c.stop_time.unwrap_or(0.0),
+            c.tolerance.unwrap_or(0.0),
+            c.last_successful_time,
         ] {
             o.extend_from_slice(&x.to_bits().to_le_bytes());
         }
@@ -89,7 +101,7 @@ impl Snapshot {
         counts: (usize, usize, usize),
     ) -> Result<Snapshot, String> {
         let mut r = Reader { b: bytes, i: 0 };
-        if r.take(8, "magic")? != MAGIC {
+        if r.take(MAGIC_LEN, "magic")? != MAGIC {
             return Err("not an FMU state of this layer (bad magic)".into());
         }
         let version = r.u32("format version")?;
@@ -98,10 +110,10 @@ impl Snapshot {
                 "format version {version} is not supported (this FMU writes {VERSION})"
             ));
         }
-        if bytes.len() < 8 + 4 + 8 {
+        if bytes.len() < MAGIC_LEN + VERSION_LEN + CHECKSUM_LEN {
             return Err(format!("truncated: {} bytes", bytes.len()));
         }
-        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let (body, sum) = bytes.split_at(bytes.len() - CHECKSUM_LEN);
         if fnv1a64(body) != u64::from_le_bytes(sum.try_into().unwrap()) {
             return Err("checksum mismatch: the bytes are corrupted or truncated".into());
         }
@@ -154,13 +166,15 @@ impl Snapshot {
         }
         Ok(Snapshot {
             mode,
-            time,
-            start_time,
-            stop_time: (flags & 4 != 0).then_some(stop),
-            tolerance: (flags & 8 != 0).then_some(tol),
-            last_successful_time: last,
-            dirty: flags & 1 != 0,
-            terminated: flags & 2 != 0,
+            clock: Clock {
+                time,
+                start_time,
+                stop_time: (flags & 4 != 0).then_some(stop),
+                tolerance: (flags & 8 != 0).then_some(tol),
+                last_successful_time: last,
+                dirty: flags & 1 != 0,
+                terminated: flags & 2 != 0,
+            },
             real,
             integer,
             boolean,
@@ -171,27 +185,28 @@ impl Snapshot {
 
 /// Every value of a state to be restored must be one the FMU could hold: what fmi2SetReal and
 /// fmi2SetInteger accept (finite, within [min, max]) and finite times, else the state is refused
-/// (issue 12: NaN in a Real or a NaN/inf time used to get in through crafted state bytes).
-impl<M> crate::instance::Inner<M> {
+/// (NaN in a Real or a NaN/inf time must not get in through crafted state bytes).
+impl<M> InstanceState<M> {
     pub(crate) fn check_snapshot(&self, s: &Snapshot) -> Result<(), String> {
+        let c = &s.clock;
         for (what, x) in [
-            ("time", Some(s.time)),
-            ("start time", Some(s.start_time)),
-            ("last successful time", Some(s.last_successful_time)),
-            ("stop time", s.stop_time),
-            ("tolerance", s.tolerance),
+            ("time", Some(c.time)),
+            ("start time", Some(c.start_time)),
+            ("last successful time", Some(c.last_successful_time)),
+            ("stop time", c.stop_time),
+            ("tolerance", c.tolerance),
         ] {
             if let Some(x) = x.filter(|x| !x.is_finite()) {
                 return Err(format!("its {what} is {x}, not a finite number"));
             }
         }
-        if let Some(stop) = s.stop_time.filter(|&stop| stop < s.start_time) {
+        if let Some(stop) = c.stop_time.filter(|&stop| stop < c.start_time) {
             return Err(format!(
                 "its stop time {stop} is before its start time {}",
-                s.start_time
+                c.start_time
             ));
         }
-        if let Some(tol) = s.tolerance.filter(|&t| t <= 0.0) {
+        if let Some(tol) = c.tolerance.filter(|&t| t <= 0.0) {
             return Err(format!("its tolerance {tol} is not > 0"));
         }
         let starts = self.start_values.real_values();
@@ -268,13 +283,15 @@ mod tests {
     fn sample() -> Snapshot {
         Snapshot {
             mode: Mode::StepComplete,
-            time: 0.1 + 0.2,
-            start_time: -0.0,
-            stop_time: Some(10.0),
-            tolerance: None,
-            last_successful_time: 0.3,
-            dirty: true,
-            terminated: false,
+            clock: Clock {
+                time: 0.1 + 0.2,
+                start_time: -0.0,
+                stop_time: Some(10.0),
+                tolerance: None,
+                last_successful_time: 0.3,
+                dirty: true,
+                terminated: false,
+            },
             real: vec![f64::MIN_POSITIVE, -1.5, f64::NAN],
             integer: vec![-7],
             boolean: vec![true, false],
@@ -291,9 +308,9 @@ mod tests {
             back.real.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
             s.real.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         );
-        assert_eq!(back.start_time.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(back.clock.start_time.to_bits(), (-0.0f64).to_bits());
         assert_eq!(
-            (back.stop_time, back.tolerance, back.dirty),
+            (back.clock.stop_time, back.clock.tolerance, back.clock.dirty),
             (Some(10.0), None, true)
         );
         assert_eq!(
@@ -335,5 +352,19 @@ mod tests {
         assert!(Snapshot::deserialize(&v2, "{g}", (3, 1, 2))
             .unwrap_err()
             .contains("version 2"));
+    }
+
+    #[test]
+    fn reseal_makes_edited_bytes_pass_the_checksum_only() {
+        let mut b = sample().serialize("{g}");
+        let at = b.len() - 9; // the last byte of the model state
+        b[at] ^= 1;
+        assert!(Snapshot::deserialize(&b, "{g}", (3, 1, 2))
+            .unwrap_err()
+            .contains("checksum"));
+        reseal(&mut b);
+        let back = Snapshot::deserialize(&b, "{g}", (3, 1, 2)).unwrap();
+        assert_eq!(back.extra, b"modem");
+        reseal(&mut [0u8; 3]); // shorter than a checksum: left alone
     }
 }

@@ -23,12 +23,26 @@ const ERROR: u32 = 8;
 const FATAL: u32 = 16;
 const ALL: u32 = EVENTS | WARNING | DISCARD | ERROR | FATAL;
 
+/// How deep logger calls of one instance may nest: a call made from inside the logger is refused
+/// and that refusal is logged (depth 2); what the logger then calls is refused silently, so a
+/// logger that calls into the FMU on every message cannot recurse without bound.
+const MAX_LOGGER_DEPTH: u32 = 2;
+
 pub(crate) struct Host {
     pub name: CString,
     env: sys::fmi2ComponentEnvironment,
     logger: LoggerFn,
     flags: AtomicU32,
+    /// Logger calls of this instance now running (nested when the logger calls the FMU).
+    depth: AtomicU32,
 }
+
+// SAFETY: `env` is the host's opaque componentEnvironment, never dereferenced here, only passed
+// back to the host's logger (FMI 2.0 lets a host call an instance from any thread, one call at
+// a time); every other field is Send + Sync.
+unsafe impl Send for Host {}
+// SAFETY: as for Send; the mutable fields are atomics.
+unsafe impl Sync for Host {}
 
 fn category_bits(name: &str) -> Option<u32> {
     match name {
@@ -56,14 +70,18 @@ pub(crate) unsafe fn call_logger(
 ) {
     let category = CString::new(status.category()).unwrap_or_default();
     let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
-    logger(
-        env,
-        name,
-        status.to_fmi2(),
-        category.as_ptr(),
-        c"%s".as_ptr(),
-        text.as_ptr(),
-    );
+    // SAFETY: the caller passes a valid logger; every string argument lives until it returns,
+    // and the message is the argument of "%s", never a format.
+    unsafe {
+        logger(
+            env,
+            name,
+            status.to_fmi2(),
+            category.as_ptr(),
+            c"%s".as_ptr(),
+            text.as_ptr(),
+        )
+    };
 }
 
 impl Host {
@@ -82,6 +100,7 @@ impl Host {
             env,
             logger,
             flags: AtomicU32::new(flags),
+            depth: AtomicU32::new(0),
         }
     }
 
@@ -97,8 +116,11 @@ impl Host {
         if self.flags.load(Ordering::Relaxed) & bit == 0 {
             return;
         }
-        // SAFETY: the logger was checked non-null at fmi2Instantiate; the name lives in self.
-        unsafe { call_logger(self.logger, self.env, self.name.as_ptr(), status, message) }
+        if self.depth.fetch_add(1, Ordering::AcqRel) < MAX_LOGGER_DEPTH {
+            // SAFETY: the logger was checked non-null at fmi2Instantiate; the name lives in self.
+            unsafe { call_logger(self.logger, self.env, self.name.as_ptr(), status, message) }
+        }
+        self.depth.fetch_sub(1, Ordering::AcqRel);
     }
 
     /// fmi2SetDebugLogging: all named categories must be known, else nothing changes.
@@ -119,11 +141,13 @@ impl Host {
             }
             let mut bits = 0;
             for i in 0..n {
-                let p = *categories.add(i);
+                // SAFETY: the caller guarantees n readable entries.
+                let p = unsafe { *categories.add(i) };
                 if p.is_null() {
                     return Err(format!("categories[{i}] is NULL"));
                 }
-                let name = CStr::from_ptr(p).to_string_lossy();
+                // SAFETY: a non-NULL category is a NUL-terminated C string (FMI 2.0).
+                let name = unsafe { CStr::from_ptr(p) }.to_string_lossy();
                 bits |= category_bits(&name).ok_or_else(|| {
                     let known: Vec<&str> = model_description::LOG_CATEGORIES
                         .iter()

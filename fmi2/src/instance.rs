@@ -1,19 +1,18 @@
-//! One FMU instance: the host side, the model with its values, and the call wrapper that does
-//! the pointer check, the state check, the locking and the panic catching for every function.
+//! One FMU instance: the host side ([`Host`]), the model with its values and clock
+//! ([`InstanceState`]), and the registry of live instances that turns a component pointer back
+//! into an instance without reading through it.
 
 use crate::fmustate::Snapshot;
+use crate::guard::{model_failed, Fail};
 use crate::host::Host;
 use crate::mode::Mode;
-use crate::status::Status;
 use crate::values::Values;
-use crate::{sys, Model, ModelError};
+use crate::{sys, Model};
 use model_description::{Causality, Initial, Kind, ScalarVariable, Variability};
-use std::any::TypeId;
-use std::collections::HashSet;
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::{Mutex, TryLockError};
-
-const MAGIC: u64 = 0x7473_666d_7532_4930; // "tsfmu2I0"
+use std::any::Any;
+use std::collections::{BTreeMap, HashSet};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, RwLock};
 
 /// What a setter needs to know about one variable.
 pub(crate) struct VarMeta {
@@ -54,18 +53,10 @@ impl VarMeta {
 /// Inclusive range of a Real or Integer; unbounded where the table gives no min/max.
 pub(crate) type Range<T> = (T, T);
 
-pub(crate) struct Inner<M> {
-    pub model: M,
-    pub guid: String,
-    pub mode: Mode,
-    pub values: Values,
-    pub(crate) start_values: Values,
-    initial_extra: Vec<u8>,
-    pub real_meta: Vec<VarMeta>,
-    pub integer_meta: Vec<VarMeta>,
-    pub boolean_meta: Vec<VarMeta>,
-    pub real_range: Vec<Range<f64>>,
-    pub integer_range: Vec<Range<i32>>,
+/// Where an instance is in its experiment, besides its mode and values: what fmi2SetupExperiment,
+/// fmi2DoStep and the lazy evaluation change, and what an FMU state saves with the values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Clock {
     pub time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
@@ -73,44 +64,46 @@ pub(crate) struct Inner<M> {
     pub last_successful_time: f64,
     /// Inputs or parameters changed since outputs were last calculated.
     pub dirty: bool,
+    /// fmi2Terminated as fmi2GetBooleanStatus reports it.
+    pub terminated: bool,
+}
+
+impl Clock {
+    /// After fmi2Instantiate and fmi2Reset: no experiment, nothing calculated yet.
+    pub const START: Clock = Clock {
+        time: 0.0,
+        start_time: 0.0,
+        stop_time: None,
+        tolerance: None,
+        last_successful_time: 0.0,
+        dirty: true,
+        terminated: false,
+    };
+}
+
+/// Everything of one instance that calls change; behind the instance's lock.
+pub(crate) struct InstanceState<M> {
+    pub model: M,
+    pub guid: String,
+    pub mode: Mode,
+    pub clock: Clock,
+    pub values: Values,
+    pub(crate) start_values: Values,
+    /// The model's own state right after instantiate (restored by fmi2Reset).
+    initial_extra: Vec<u8>,
+    pub real_meta: Vec<VarMeta>,
+    pub integer_meta: Vec<VarMeta>,
+    pub boolean_meta: Vec<VarMeta>,
+    pub real_range: Vec<Range<f64>>,
+    pub integer_range: Vec<Range<i32>>,
     /// A parameter changed since `Model::parameters_changed` last ran.
     pub params_dirty: bool,
-    pub terminated: bool,
     /// Addresses of the FMU states this instance handed out and has not freed.
     pub states: HashSet<usize>,
 }
 
-/// A failed call: logged by the wrapper with the function's name.
-pub(crate) struct Fail {
-    pub status: Status,
-    pub message: String,
-    /// The model failed: the instance enters the Error state. Argument and sequence errors
-    /// leave the state unchanged (the call had no effect).
-    pub to_error_state: bool,
-}
-
-pub(crate) type CallResult = Result<Status, Fail>;
-
-/// A call with bad arguments: fmi2Error, no effect.
-pub(crate) fn bad(message: impl Into<String>) -> Fail {
-    Fail {
-        status: Status::Error,
-        message: message.into(),
-        to_error_state: false,
-    }
-}
-
-/// The model reported an error: fmi2Error and the Error state.
-pub(crate) fn model_failed(e: ModelError) -> Fail {
-    Fail {
-        status: Status::Error,
-        message: e.to_string(),
-        to_error_state: true,
-    }
-}
-
-impl<M: Model> Inner<M> {
-    pub fn new(model: M) -> Inner<M> {
+impl<M: Model> InstanceState<M> {
+    pub fn new(model: M) -> InstanceState<M> {
         let vars = model.variables();
         let values = Values::from_table(vars);
         let of = |t: fn(&Kind) -> bool| vars.iter().filter(move |v| t(&v.kind));
@@ -140,10 +133,11 @@ impl<M: Model> Inner<M> {
             .collect();
         let mut initial_extra = Vec::new();
         model.save_state(&mut initial_extra);
-        Inner {
+        InstanceState {
             guid: model.guid().to_string(),
             model,
             mode: Mode::Instantiated,
+            clock: Clock::START,
             start_values: values.clone(),
             values,
             initial_extra,
@@ -152,14 +146,7 @@ impl<M: Model> Inner<M> {
             boolean_meta,
             real_range,
             integer_range,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-            tolerance: None,
-            last_successful_time: 0.0,
-            dirty: true,
             params_dirty: true,
-            terminated: false,
             states: HashSet::new(),
         }
     }
@@ -169,13 +156,13 @@ impl<M: Model> Inner<M> {
         self.update_parameters()?;
         if self.mode == Mode::InitializationMode {
             self.model
-                .initialize(self.time, &mut self.values)
+                .initialize(self.clock.time, &mut self.values)
                 .map_err(model_failed)?;
         }
         self.model
-            .calculate_values(self.time, &mut self.values)
+            .calculate_values(self.clock.time, &mut self.values)
             .map_err(model_failed)?;
-        self.dirty = false;
+        self.clock.dirty = false;
         Ok(())
     }
 
@@ -196,14 +183,8 @@ impl<M: Model> Inner<M> {
             .map_err(model_failed)?;
         self.values.copy_from(&self.start_values);
         self.mode = Mode::Instantiated;
-        self.time = 0.0;
-        self.start_time = 0.0;
-        self.stop_time = None;
-        self.tolerance = None;
-        self.last_successful_time = 0.0;
-        self.dirty = true;
+        self.clock = Clock::START;
         self.params_dirty = true;
-        self.terminated = false;
         Ok(())
     }
 
@@ -212,13 +193,7 @@ impl<M: Model> Inner<M> {
         self.model.save_state(&mut extra);
         Snapshot {
             mode: self.mode,
-            time: self.time,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            tolerance: self.tolerance,
-            last_successful_time: self.last_successful_time,
-            dirty: self.dirty,
-            terminated: self.terminated,
+            clock: self.clock,
             real: self.values.real_values().to_vec(),
             integer: self.values.integer_values().to_vec(),
             boolean: self.values.boolean_values().to_vec(),
@@ -238,7 +213,7 @@ impl<M: Model> Inner<M> {
     /// them matches the restored values.
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), Fail> {
         if s.mode.bit() & crate::mode::allowed::FMU_STATE == 0 {
-            return Err(bad(format!(
+            return Err(crate::guard::bad(format!(
                 "the FMU state is in state {:?}, which cannot be restored",
                 s.mode
             )));
@@ -249,142 +224,82 @@ impl<M: Model> Inner<M> {
         i.copy_from_slice(&s.integer);
         b.copy_from_slice(&s.boolean);
         self.mode = s.mode;
-        self.time = s.time;
-        self.start_time = s.start_time;
-        self.stop_time = s.stop_time;
-        self.tolerance = s.tolerance;
-        self.last_successful_time = s.last_successful_time;
-        self.dirty = s.dirty;
-        self.terminated = s.terminated;
+        self.clock = s.clock;
         self.params_dirty = true;
         Ok(())
     }
 }
 
-#[repr(C)]
+impl<M> Drop for InstanceState<M> {
+    /// The FMU states still handed out go with the instance (fmi2FreeInstance frees them all).
+    fn drop(&mut self) {
+        for p in self.states.drain() {
+            // SAFETY: registered addresses come from Box<Snapshot>::into_raw and are removed
+            // from the set when freed, so each is freed exactly once.
+            drop(unsafe { Box::from_raw(p as *mut Snapshot) });
+        }
+    }
+}
+
+/// One instance as the registry holds it.
 pub(crate) struct Instance<M> {
-    magic: u64,
-    type_id: TypeId,
     pub host: Host,
-    pub inner: Mutex<Inner<M>>,
+    pub state: Mutex<InstanceState<M>>,
+}
+
+type Live = BTreeMap<usize, Arc<dyn Any + Send + Sync>>;
+
+/// The live instances of every model in this process, by handle. The one process-wide mutable
+/// value of the layer (no model state is in it): it is what lets every call on a freed, foreign
+/// or never-issued component be refused without reading through the pointer.
+static LIVE: RwLock<Live> = RwLock::new(BTreeMap::new());
+
+/// Handles are counted up from a base no user-space pointer can have, so a stale or foreign
+/// pointer never equals a live handle (and a freed handle is never issued again).
+#[cfg(target_pointer_width = "64")]
+const HANDLE_BASE: usize = 0xF5F0_0000_0000_0000;
+#[cfg(not(target_pointer_width = "64"))]
+const HANDLE_BASE: usize = 0xF000_0000;
+static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(0);
+
+fn live() -> std::sync::RwLockReadGuard<'static, Live> {
+    // A panic never happens while the registry is locked; a poisoned lock is still consistent.
+    LIVE.read().unwrap_or_else(|p| p.into_inner())
+}
+
+fn live_mut() -> std::sync::RwLockWriteGuard<'static, Live> {
+    LIVE.write().unwrap_or_else(|p| p.into_inner())
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new_raw(host: Host, inner: Inner<M>) -> sys::fmi2Component {
-        let b = Box::new(Instance {
-            magic: MAGIC,
-            type_id: TypeId::of::<M>(),
+    /// Registers a new instance; its handle is the fmi2Component the host gets.
+    pub fn register(host: Host, state: InstanceState<M>) -> sys::fmi2Component {
+        let inst: Arc<dyn Any + Send + Sync> = Arc::new(Instance {
             host,
-            inner: Mutex::new(inner),
+            state: Mutex::new(state),
         });
-        Box::into_raw(b).cast()
+        let handle = HANDLE_BASE + 16 * (1 + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed));
+        live_mut().insert(handle, inst);
+        handle as sys::fmi2Component
     }
 
-    /// The instance behind `c`, if `c` is non-null and carries this layer's marker for `M`
-    /// (catches components of another FMU in the same process, not dangling pointers).
-    ///
-    /// # Safety
-    /// `c` must be null or point to readable memory of at least an `Instance` header.
-    pub unsafe fn from_ptr<'a>(c: sys::fmi2Component) -> Option<&'a Instance<M>> {
-        if c.is_null() {
-            return None;
-        }
-        let i = &*(c as *const Instance<M>);
-        (i.magic == MAGIC && i.type_id == TypeId::of::<M>()).then_some(i)
+    /// The live instance of model `M` behind `c`; None for NULL, a freed or foreign pointer, or
+    /// an instance of another model. `c` is only compared, never read through.
+    pub fn lookup(c: sys::fmi2Component) -> Option<Arc<Instance<M>>> {
+        let inst = live().get(&(c as usize))?.clone();
+        inst.downcast::<Instance<M>>().ok()
     }
 
-    /// fmi2FreeInstance: frees the instance and every FMU state it handed out.
-    ///
-    /// # Safety
-    /// `c` must have come from `new_raw` and must not be used afterwards.
-    pub unsafe fn free(c: sys::fmi2Component) {
-        if Self::from_ptr(c).is_none() {
-            return;
-        }
-        let mut b = Box::from_raw(c as *mut Instance<M>);
-        b.magic = 0;
-        let inner = b.inner.get_mut().unwrap_or_else(|p| p.into_inner());
-        for p in inner.states.drain() {
-            drop(Box::from_raw(p as *mut Snapshot));
-        }
-    }
-}
-
-pub(crate) fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "(no message)".into())
-}
-
-/// Runs `f` on the instance behind `c` if `c` is valid and the instance's state is in `allowed`;
-/// logs failures as "<func>: <message>"; a panic makes the instance Fatal.
-///
-/// # Safety
-/// `c` must be null or a component of this FMU; `f` may dereference pointers the host passed.
-pub(crate) unsafe fn call<M: Model>(
-    c: sys::fmi2Component,
-    func: &'static str,
-    allowed: u32,
-    f: impl FnOnce(&Host, &mut Inner<M>) -> CallResult,
-) -> sys::fmi2Status {
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = Instance::<M>::from_ptr(c) else {
-            return Status::Error; // no instance, so no logger to tell
-        };
-        let host = &inst.host;
-        let mut guard = match inst.inner.try_lock() {
-            Ok(g) => g,
-            Err(TryLockError::Poisoned(p)) => {
-                let mut g = p.into_inner();
-                g.mode = Mode::Fatal;
-                g
-            }
-            Err(TryLockError::WouldBlock) => {
-                host.log(
-                    Status::Error,
-                    &format!("{func}: called while another call on this instance is running"),
-                );
-                return Status::Error;
+    /// fmi2FreeInstance: unregisters `c` if it is a live instance of `M` (else nothing happens).
+    /// The instance and its FMU states are freed when the last call still using it returns.
+    pub fn free(c: sys::fmi2Component) {
+        let removed = {
+            let mut live = live_mut();
+            match live.get(&(c as usize)) {
+                Some(i) if (**i).is::<Instance<M>>() => live.remove(&(c as usize)),
+                _ => None,
             }
         };
-        let inner = &mut *guard;
-        if inner.mode.bit() & allowed == 0 {
-            let why = if inner.mode == Mode::Fatal {
-                " (an earlier call panicked; only fmi2FreeInstance is allowed)"
-            } else {
-                ""
-            };
-            host.log(
-                Status::Error,
-                &format!(
-                    "{func}: Illegal call sequence: not allowed in state {:?}{why}",
-                    inner.mode
-                ),
-            );
-            return Status::Error;
-        }
-        match catch_unwind(AssertUnwindSafe(|| f(host, &mut *inner))) {
-            Ok(Ok(status)) => status,
-            Ok(Err(fail)) => {
-                if fail.to_error_state {
-                    inner.mode = Mode::Error;
-                }
-                host.log(fail.status, &format!("{func}: {}", fail.message));
-                fail.status
-            }
-            Err(p) => {
-                inner.mode = Mode::Fatal;
-                host.log(
-                    Status::Fatal,
-                    &format!(
-                        "{func}: internal panic: {}; the instance is unusable",
-                        panic_text(&*p)
-                    ),
-                );
-                Status::Fatal
-            }
-        }
-    }));
-    outcome.unwrap_or(Status::Fatal).to_fmi2()
+        drop(removed); // outside the registry's lock: the model's drop may take time
+    }
 }

@@ -1,23 +1,24 @@
-//! The one place where statuses combine (worst wins) and become `fmi2Status`.
+//! The FMI 2.0 status of a call, and its log category.
 
 use crate::sys;
 
-/// FMI 2.0 status, ordered from best to worst so that `max` combines them.
+/// FMI 2.0 status, ordered from best to worst.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Status {
+    /// fmi2OK
     Ok,
+    /// fmi2Warning
     Warning,
+    /// fmi2Discard
     Discard,
+    /// fmi2Error
     Error,
+    /// fmi2Fatal
     Fatal,
 }
 
 impl Status {
-    /// Worst of two statuses.
-    pub fn worst(self, other: Status) -> Status {
-        self.max(other)
-    }
-
+    /// The `fmi2Status` value.
     pub fn to_fmi2(self) -> sys::fmi2Status {
         match self {
             Status::Ok => sys::fmi2Status_fmi2OK,
@@ -51,10 +52,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn worst_wins() {
-        assert_eq!(Status::Ok.worst(Status::Warning), Status::Warning);
-        assert_eq!(Status::Error.worst(Status::Discard), Status::Error);
-        assert_eq!(Status::Fatal.worst(Status::Ok), Status::Fatal);
+    fn statuses_map_to_fmi2_and_order_best_to_worst() {
         assert_eq!(Status::Discard.to_fmi2(), sys::fmi2Status_fmi2Discard);
+        assert_eq!(Status::Fatal.to_fmi2(), sys::fmi2Status_fmi2Fatal);
+        assert!(Status::Ok < Status::Warning && Status::Error < Status::Fatal);
     }
 }

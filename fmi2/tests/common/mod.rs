@@ -4,7 +4,7 @@
 
 use fmi2_export::model_description::{model_guid, Initial, ModelInfo, ScalarVariable};
 use fmi2_export::sys::*;
-use fmi2_export::{substeps, Model, ModelError, StepOutcome, Values};
+use fmi2_export::{Model, ModelError, StepOutcome, Values};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::ptr;
@@ -132,7 +132,10 @@ impl Model for Lag {
         let mut x = v.real(X);
         let clipped = u.min(1e3);
         if v.boolean(ENABLED) {
-            for (_, dt) in substeps(t, h, MAX_DT) {
+            // n equal sub-steps of at most MAX_DT (h = 0.1 takes 10 up to rounding).
+            let n = (h / MAX_DT - 1e-9).ceil().max(1.0);
+            let dt = h / n;
+            for _ in 0..n as u64 {
                 x += dt * (clipped - x) * self.inv_tau;
                 self.steps += 1;
             }

@@ -1,0 +1,295 @@
+//! Getting and setting variable values (FMI 2.0 section 2.1.7): all or nothing, every value
+//! reference and value checked first against the variable table.
+
+use super::non_null;
+use crate::guard::{bad, call, CallResult};
+use crate::instance::{InstanceState, VarMeta};
+use crate::mode::{allowed, Mode};
+use crate::status::Status;
+use crate::values::Values;
+use crate::{sys, Model};
+
+/// Per-base-type access to the value arrays and variable metadata.
+trait Access {
+    type T: Copy;
+    const KIND: &'static str;
+    fn slot(v: &Values, vr: u32) -> Option<usize>;
+    fn array(v: &Values) -> &[Self::T];
+    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta];
+}
+
+struct RealAccess;
+struct IntegerAccess;
+struct BooleanAccess;
+
+impl Access for RealAccess {
+    type T = f64;
+    const KIND: &'static str = "Real";
+    fn slot(v: &Values, vr: u32) -> Option<usize> {
+        v.real_slot(vr)
+    }
+    fn array(v: &Values) -> &[f64] {
+        v.real_values()
+    }
+    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
+        &s.real_meta
+    }
+}
+
+impl Access for IntegerAccess {
+    type T = i32;
+    const KIND: &'static str = "Integer";
+    fn slot(v: &Values, vr: u32) -> Option<usize> {
+        v.integer_slot(vr)
+    }
+    fn array(v: &Values) -> &[i32] {
+        v.integer_values()
+    }
+    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
+        &s.integer_meta
+    }
+}
+
+impl Access for BooleanAccess {
+    type T = bool;
+    const KIND: &'static str = "Boolean";
+    fn slot(v: &Values, vr: u32) -> Option<usize> {
+        v.boolean_slot(vr)
+    }
+    fn array(v: &Values) -> &[bool] {
+        v.boolean_values()
+    }
+    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
+        &s.boolean_meta
+    }
+}
+
+/// Copies the values of `vr[..nvr]` out, after checking every reference (all or nothing).
+unsafe fn get_values<M: Model, A: Access, U>(
+    s: &mut InstanceState<M>,
+    vr: *const sys::fmi2ValueReference,
+    nvr: usize,
+    out: *mut U,
+    convert: fn(A::T) -> U,
+) -> CallResult {
+    if nvr == 0 {
+        return Ok(Status::Ok);
+    }
+    non_null(vr, "vr[]")?;
+    non_null(out, "value[]")?;
+    // SAFETY: non-NULL arrays hold nvr elements (module docs).
+    let vrs = unsafe { std::slice::from_raw_parts(vr, nvr) };
+    if let Some(&r) = vrs.iter().find(|&&r| A::slot(&s.values, r).is_none()) {
+        return Err(bad(format!(
+            "no {} variable has value reference {r}",
+            A::KIND
+        )));
+    }
+    if s.clock.dirty && matches!(s.mode, Mode::InitializationMode | Mode::StepComplete) {
+        s.refresh()?;
+    }
+    let a = A::array(&s.values);
+    for (i, &r) in vrs.iter().enumerate() {
+        // SAFETY: `out` is non-NULL and holds nvr elements (module docs).
+        unsafe { *out.add(i) = convert(a[A::slot(&s.values, r).unwrap()]) };
+    }
+    Ok(Status::Ok)
+}
+
+pub unsafe fn get_real<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut f64,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2GetReal", allowed::GET, |_, s| {
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe { get_values::<M, RealAccess, _>(s, vr, nvr, value, |x| x) }
+    })
+}
+
+pub unsafe fn get_integer<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut i32,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2GetInteger", allowed::GET, |_, s| {
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe { get_values::<M, IntegerAccess, _>(s, vr, nvr, value, |x| x) }
+    })
+}
+
+pub unsafe fn get_boolean<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut i32,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2GetBoolean", allowed::GET, |_, s| {
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe { get_values::<M, BooleanAccess, _>(s, vr, nvr, value, |b| b as sys::fmi2Boolean) }
+    })
+}
+
+/// There are no String variables: any value reference is unknown.
+unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResult {
+    if nvr == 0 {
+        return Ok(Status::Ok);
+    }
+    non_null(vr, "vr[]")?;
+    non_null(value, "value[]")?;
+    // SAFETY: `vr` is non-NULL and holds nvr > 0 elements (module docs).
+    let first = unsafe { *vr };
+    Err(bad(format!(
+        "no String variable has value reference {first} (this FMU has no Strings)"
+    )))
+}
+
+pub unsafe fn get_string<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut sys::fmi2String,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2GetString", allowed::GET, |_, _| {
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe { no_strings(vr, nvr, value) }
+    })
+}
+
+pub unsafe fn set_string<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const sys::fmi2String,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2SetString", allowed::SET, |_, _| {
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe { no_strings(vr, nvr, value) }
+    })
+}
+
+/// Checks every (vr, value) pair, then writes them all (all or nothing).
+unsafe fn set_values<M: Model, A: Access, T: Copy + std::fmt::Display>(
+    s: &mut InstanceState<M>,
+    vr: *const u32,
+    nvr: usize,
+    value: *const T,
+    check: impl Fn(&InstanceState<M>, usize, T) -> Result<(), String>,
+    mut write: impl FnMut(&mut Values, usize, T),
+) -> CallResult {
+    if nvr == 0 {
+        return Ok(Status::Ok);
+    }
+    non_null(vr, "vr[]")?;
+    non_null(value, "value[]")?;
+    // SAFETY: both arrays are non-NULL and hold nvr elements (module docs).
+    let (vrs, xs) = unsafe {
+        (
+            std::slice::from_raw_parts(vr, nvr),
+            std::slice::from_raw_parts(value, nvr),
+        )
+    };
+    let (kind, slot_of, metas) = (A::KIND, A::slot, A::metas(s));
+    let mut any_parameter = false;
+    for (&r, &x) in vrs.iter().zip(xs) {
+        let slot = slot_of(&s.values, r)
+            .ok_or_else(|| bad(format!("no {kind} variable has value reference {r}")))?;
+        let m = &metas[slot];
+        if m.settable & s.mode.bit() == 0 {
+            return Err(bad(format!(
+                "variable \"{}\" (vr {r}, {}) cannot be set in state {:?}",
+                m.name, m.describe, s.mode
+            )));
+        }
+        check(s, slot, x).map_err(|why| {
+            bad(format!(
+                "variable \"{}\" (vr {r}) = {x} rejected: {why}",
+                m.name
+            ))
+        })?;
+        any_parameter |= m.parameter;
+    }
+    for (&r, &x) in vrs.iter().zip(xs) {
+        let slot = slot_of(&s.values, r).unwrap();
+        write(&mut s.values, slot, x);
+    }
+    s.clock.dirty = true;
+    s.params_dirty |= any_parameter;
+    Ok(Status::Ok)
+}
+
+pub unsafe fn set_real<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const f64,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2SetReal", allowed::SET, |_, s| {
+        let check = |s: &InstanceState<M>, slot: usize, x: f64| {
+            let (lo, hi) = s.real_range[slot];
+            // No model here has a use for NaN or infinity; refusing them at the door keeps
+            // them out of every integrator.
+            if !x.is_finite() {
+                Err(format!("{x} is not a finite number"))
+            } else if x < lo || x > hi {
+                Err(format!("outside [min, max] = [{lo}, {hi}]"))
+            } else {
+                Ok(())
+            }
+        };
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe {
+            set_values::<M, RealAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
+                v.arrays_mut().0[slot] = x
+            })
+        }
+    })
+}
+
+pub unsafe fn set_integer<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const i32,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2SetInteger", allowed::SET, |_, s| {
+        let check = |s: &InstanceState<M>, slot: usize, x: i32| {
+            let (lo, hi) = s.integer_range[slot];
+            if x < lo || x > hi {
+                Err(format!("outside [min, max] = [{lo}, {hi}]"))
+            } else {
+                Ok(())
+            }
+        };
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe {
+            set_values::<M, IntegerAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
+                v.arrays_mut().1[slot] = x
+            })
+        }
+    })
+}
+
+pub unsafe fn set_boolean<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const i32,
+) -> sys::fmi2Status {
+    call::<M>(c, "fmi2SetBoolean", allowed::SET, |_, s| {
+        // Any non-zero fmi2Boolean is true, as in C.
+        // SAFETY: the host's arrays, as the module docs require.
+        unsafe {
+            set_values::<M, BooleanAccess, _>(
+                s,
+                vr,
+                nvr,
+                value,
+                |_, _, _| Ok(()),
+                |v, slot, x| v.arrays_mut().2[slot] = x != 0,
+            )
+        }
+    })
+}

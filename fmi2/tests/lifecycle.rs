@@ -174,6 +174,38 @@ fn illegal_call_sequences_return_error_and_log_the_function() {
     assert_eq!(terminated, 0);
 }
 
+/// Components are checked against the registry of live instances before anything is read:
+/// a freed one (even when new instances were made since, which could reuse its memory), a
+/// second fmi2FreeInstance and a pointer to foreign memory are refused or ignored, always.
+#[test]
+fn freed_and_foreign_components_are_refused_deterministically() {
+    let a = Fmu::initialized("a");
+    let stale = a.c;
+    drop(a);
+    let others: Vec<Fmu> = (0..8).map(|_| Fmu::initialized("b")).collect();
+    let mut x = 0.0;
+    unsafe {
+        assert_eq!(fmi2GetReal(stale, &Y, 1, &mut x), ERROR);
+        assert_eq!(fmi2DoStep(stale, 0.0, 0.1, 1), ERROR);
+        assert_eq!(fmi2Reset(stale), ERROR);
+        fmi2FreeInstance(stale); // a second free: nothing happens
+        fmi2FreeInstance(stale);
+    }
+    for b in &others {
+        assert_ne!(b.c, stale, "a freed component is never issued again");
+        assert_eq!(b.step(0.0, 0.1), OK, "{:?}", b.messages());
+        assert!(b.texts(ERROR).is_empty(), "{:?}", b.messages());
+    }
+    let mut foreign = [0u64; 64];
+    let fp: fmi2Component = foreign.as_mut_ptr().cast();
+    unsafe {
+        assert_eq!(fmi2GetReal(fp, &Y, 1, &mut x), ERROR);
+        assert_eq!(fmi2Terminate(fp), ERROR);
+        fmi2FreeInstance(fp);
+    }
+    assert!(foreign.iter().all(|&w| w == 0), "foreign memory untouched");
+}
+
 #[test]
 fn null_component_and_null_arrays() {
     let null = ptr::null_mut();

@@ -237,6 +237,32 @@ fn a_call_from_inside_the_logger_is_refused_not_deadlocked() {
     assert_eq!(f.step(0.0, 0.1), OK);
 }
 
+/// A logger that calls into the FMU on every message it gets: the call from inside the logger
+/// is refused (fmi2Error) and logged once, the call the logger makes from that message is
+/// refused without a message, so the logger nests at most twice instead of without bound.
+#[test]
+fn a_logger_that_reenters_on_every_message_is_bounded() {
+    let f = Fmu::initialized("reenter-always");
+    f.sink
+        .reenter_always
+        .store(f.c as usize, std::sync::atomic::Ordering::SeqCst);
+    assert_eq!(f.get_reals(&[55]).0, ERROR);
+    let max = f.sink.max_depth.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(
+        max <= 2,
+        "the logger nested {max} deep (capped by the test at {REENTER_CAP})"
+    );
+    let reentered = f.sink.reentered.lock().unwrap().clone();
+    assert!(
+        !reentered.is_empty() && reentered.iter().all(|&s| s == ERROR),
+        "{reentered:?}"
+    );
+    f.sink
+        .reenter_always
+        .store(0, std::sync::atomic::Ordering::SeqCst);
+    assert_eq!(f.step(0.0, 0.1), OK, "the instance is unharmed");
+}
+
 #[test]
 fn two_instances_are_independent() {
     let a = Fmu::initialized("a");

@@ -175,9 +175,24 @@ fn truncated_corrupted_or_foreign_bytes_are_rejected() {
         "{}",
         a.last_error()
     );
-    // A component of another FMU type is refused by the marker check, without logging.
+    // A component of another FMU type is refused (the registry holds it as an OtherLag), without
+    // logging; this FMU's fmi2FreeInstance leaves it alone.
     let mut x = 0.0;
     assert_eq!(unsafe { fmi2GetReal(other, &Y, 1, &mut x) }, ERROR);
+    unsafe { fmi2FreeInstance(other) };
+    let mut t = -1.0;
+    assert_eq!(
+        unsafe {
+            fmi2_export::shim::get_real_status::<OtherLag>(
+                other,
+                fmi2StatusKind_fmi2LastSuccessfulTime,
+                &mut t,
+            )
+        },
+        ERROR,
+        "Instantiated: not allowed, but the instance is still there to say so"
+    );
+    assert!(a.last_error().contains("Illegal call sequence"));
     unsafe { fmi2_export::shim::free_instance::<OtherLag>(other) };
     assert_eq!(
         a.step(0.15, 0.05),

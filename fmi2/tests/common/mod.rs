@@ -8,6 +8,7 @@ use fmi2_export::{Model, ModelError, StepOutcome, Values};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::ptr;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 pub const U: u32 = 0;
@@ -209,7 +210,16 @@ pub struct Sink {
     /// and record the status in `reentered`: a re-entrancy check.
     pub reenter: Mutex<Option<usize>>,
     pub reentered: Mutex<Vec<fmi2Status>>,
+    /// When non-zero, every message makes the logger call fmi2GetReal on this component (a
+    /// logger that re-enters on every message); `depth`/`max_depth` count how deeply the
+    /// logger's calls nest, stopped by the logger itself at `REENTER_CAP`.
+    pub reenter_always: AtomicUsize,
+    pub depth: AtomicUsize,
+    pub max_depth: AtomicUsize,
 }
+
+/// The nesting at which the re-entering logger stops by itself (instead of overflowing the stack).
+pub const REENTER_CAP: usize = 50;
 
 // A non-variadic function with the logger's fixed arguments plus one `const char*`: called
 // through the variadic pointer type, the first variadic argument arrives where `text` is read.
@@ -239,6 +249,18 @@ unsafe extern "C" fn record(
         format: s(fmt),
         text: s(text),
     });
+    let always = sink.reenter_always.load(Ordering::SeqCst);
+    if always != 0 {
+        let d = sink.depth.fetch_add(1, Ordering::SeqCst) + 1;
+        sink.max_depth.fetch_max(d, Ordering::SeqCst);
+        if d < REENTER_CAP {
+            let mut out = 0.0;
+            let st = fmi2GetReal(always as fmi2Component, &Y, 1, &mut out);
+            sink.reentered.lock().unwrap().push(st);
+        }
+        sink.depth.fetch_sub(1, Ordering::SeqCst);
+        return;
+    }
     let target = sink.reenter.lock().unwrap().take();
     if let Some(c) = target {
         let mut out = 0.0;

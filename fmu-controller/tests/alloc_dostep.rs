@@ -9,53 +9,24 @@
 
 extern crate tsfmu_controller as fmu_lib;
 
-mod common {
-    pub mod host;
-}
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use common::host::*;
 use controller_model::{ControllerData, Layout};
+use fmi2_testkit::alloc::{allocations, Counting};
+use fmi2_testkit::*;
 use fmu_lib::*;
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
 use ts_model::runtime::Injection;
-
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static ALLOC: Counting = Counting;
-
-/// Allocations made by `f` on this thread (other tests run on other threads).
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = COUNT.with(Cell::get);
-    f();
-    COUNT.with(Cell::get) - before
-}
 
 #[test]
 fn stepping_the_controller_fmu_does_not_allocate() {
     let d = ControllerData::paper_default();
     let guid = d.description().unwrap().info.guid;
     let l = Layout::of(&d.model);
-    let f = Inst::new(&guid, None);
+    let f = Inst::new(&API, &guid, None);
     f.init();
     let c = f.c;
     let outputs: Vec<u32> = (l.u..l.u + l.nu as u32)

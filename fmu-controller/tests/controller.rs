@@ -8,12 +8,11 @@
 
 extern crate tsfmu_controller as fmu_lib;
 
-mod common {
-    pub mod host;
-}
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use common::host::*;
 use controller_model::{ControllerData, Layout};
+use fmi2_testkit::*;
 use fmu_lib::*;
 use std::ptr;
 use ts_model::runtime::{Injection, ObserverController};
@@ -30,7 +29,7 @@ fn paper() -> (ControllerData, String, Layout) {
 /// The paper instance without resources.
 fn instance() -> (Inst, ControllerData, Layout) {
     let (d, guid, l) = paper();
-    (Inst::new(&guid, None), d, l)
+    (Inst::new(&API, &guid, None), d, l)
 }
 
 fn vrs(first: u32, n: usize) -> Vec<u32> {
@@ -54,7 +53,7 @@ fn call_order_is_checked_and_a_refused_call_changes_nothing() {
     assert_eq!(f.exit_init(), ERROR);
     f.init();
     assert_eq!(f.enter_init(), ERROR);
-    assert_eq!(f.setup(), ERROR);
+    assert_eq!(f.setup(0.0, None), ERROR);
     // Fixed parameters only before initialisation.
     assert_eq!(f.set_reals(&[l.x_hat0], &[1.0]), ERROR);
     assert_eq!(f.reals(&[l.x_hat0]), [0.0]);
@@ -233,7 +232,7 @@ fn reset_returns_to_the_start_values() {
     run_with_inputs(&f, &l, 50, 20);
     assert_eq!(f.reset(), OK);
     assert_eq!(f.set_reals(&[l.y], &[0.0]), OK);
-    assert_eq!(f.setup(), OK);
+    assert_eq!(f.setup(0.0, None), OK);
     assert_eq!(f.enter_init(), OK);
     assert_eq!(f.reals(&[l.alpha]), [16.0]);
     assert_eq!(f.get_integer(l.injection), (OK, Injection::Implicit.code()));
@@ -354,9 +353,9 @@ fn resources_select_model_and_design() {
     assert_ne!(guid, paper().1);
     let l = Layout::of(&d.model);
     assert_eq!((l.nx, l.ny, l.nu, l.s), (3, 2, 2, 4));
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     assert_eq!(f.set_reals(&[l.y, l.y + 1], &[0.25, -0.5]), OK);
-    assert_eq!(f.setup(), OK);
+    assert_eq!(f.setup(0.0, None), OK);
     assert_eq!(f.enter_init(), OK);
     assert_eq!(
         f.reals(&[l.k_at(2, 1, 2), l.p21 + 1, l.alpha]),
@@ -378,20 +377,24 @@ fn resources_select_model_and_design() {
         "e_y = y - C x_hat with C = [0 I]"
     );
 
-    let msgs = Inst::try_new(&paper().1, Some(&file_uri(&dir)))
+    let msgs = Inst::try_new(&API, &paper().1, Some(&file_uri(&dir)))
         .err()
         .unwrap();
     assert!(msgs.iter().any(|m| m.contains("GUID")), "{msgs:?}");
 
     let other = three_state_dir("ctrl-res-digest", Some("0123456789abcdef"));
-    let msgs = Inst::try_new(&guid, Some(&file_uri(&other))).err().unwrap();
+    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&other)))
+        .err()
+        .unwrap();
     assert!(
         msgs.iter()
             .any(|m| m.contains("0123456789abcdef") && m.contains("tsfmu design")),
         "{msgs:?}"
     );
     std::fs::remove_file(other.join("design.json")).unwrap();
-    let msgs = Inst::try_new(&guid, Some(&file_uri(&other))).err().unwrap();
+    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&other)))
+        .err()
+        .unwrap();
     assert!(msgs.iter().any(|m| m.contains("design.json")), "{msgs:?}");
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_dir_all(other);

@@ -10,12 +10,11 @@
 
 extern crate tsfmu_controller as fmu_lib;
 
-mod common {
-    pub mod host;
-}
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use common::host::*;
 use controller_model::ControllerData;
+use fmi2_testkit::*;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -46,7 +45,7 @@ fn instantiate(guid: &str, dir: &Path) -> (Result<(), Vec<String>>, Duration) {
     let (guid, uri) = (guid.to_string(), file_uri(dir));
     let t0 = Instant::now();
     std::thread::spawn(move || {
-        let r = Inst::try_new(&guid, Some(&uri)).map(drop);
+        let r = Inst::try_new(&API, &guid, Some(&uri)).map(drop);
         let _ = tx.send(r);
     });
     match rx.recv_timeout(LIMIT) {

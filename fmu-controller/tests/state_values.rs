@@ -12,13 +12,11 @@
 
 extern crate tsfmu_controller as fmu_lib;
 
-mod common {
-    pub mod host;
-}
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use common::host::*;
 use controller_model::ControllerData;
-use fmi2_export::sys::*;
+use fmi2_testkit::*;
 use fmu_lib::*;
 use model_description::Kind;
 
@@ -50,7 +48,7 @@ fn fixture() -> Fixture {
             .map(|v| (v.name.clone(), v.value_reference))
             .collect::<Vec<_>>()
     };
-    let inst = Inst::new(&d.info.guid, None);
+    let inst = Inst::new(&API, &d.info.guid, None);
     inst.init();
     assert_eq!(inst.set_reals(&[vr(&names(true), "y[1]")], &[0.25]), OK);
     assert_eq!(inst.step(0.0, 1e-3), OK);
@@ -203,7 +201,7 @@ fn nan_time_cannot_disable_the_communication_point_check() {
 #[test]
 fn step_ending_beyond_f64_is_refused() {
     let d = ControllerData::paper_default().description().unwrap();
-    let i = Inst::new(&d.info.guid, None);
+    let i = Inst::new(&API, &d.info.guid, None);
     let t0 = 1.79e308;
     assert_eq!(unsafe { fmi2SetupExperiment(i.c, 0, 0.0, t0, 0, 0.0) }, OK);
     assert_eq!(i.enter_init(), OK);

@@ -10,46 +10,18 @@
 
 extern crate tsfmu_controller as fmu_lib;
 
-mod common {
-    pub mod host;
-}
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use common::host::*;
 use controller_model::{design_json, published_design, ControllerData, Layout};
+use fmi2_testkit::alloc::{allocations, Counting};
+use fmi2_testkit::*;
 use fmu_lib::*;
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
 use std::ffi::CString;
 use ts_model::TsModel;
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
 static ALLOC: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = COUNT.with(Cell::get);
-    f();
-    COUNT.with(Cell::get) - before
-}
 
 /// Resources with the paper's model and its published gains, the report's
 /// certificate.validity.h_max set to `h_max` (a JSON value; None: no certificate at all).
@@ -70,15 +42,15 @@ fn resources(tag: &str, h_max: Option<serde_json::Value>) -> (std::path::PathBuf
 fn warnings(f: &Inst) -> Vec<String> {
     f.messages()
         .into_iter()
-        .filter(|(s, _)| *s == WARNING)
-        .map(|m| m.1)
+        .filter(|m| m.status == WARNING)
+        .map(|m| m.text)
         .collect()
 }
 
 #[test]
 fn h_beyond_h_max_warns_once() {
     let (dir, guid) = resources("warn-h", Some(serde_json::json!(0.05)));
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     f.init();
     // h = 0.01 <= h_max: no warning.
     assert_eq!(f.step(0.0, 0.01), OK, "{:?}", f.messages());
@@ -111,7 +83,7 @@ fn no_h_warning_without_h_max() {
         ("warn-string", Some(serde_json::json!("0.05"))),
     ] {
         let (dir, guid) = resources(tag, h);
-        let f = Inst::new(&guid, Some(&file_uri(&dir)));
+        let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
         f.init();
         // y = 0 and x_hat = 0 stay at the origin: nothing to warn about but h.
         for k in 0..5 {
@@ -121,7 +93,7 @@ fn no_h_warning_without_h_max() {
     }
     // The embedded paper default (no resources) has no certificate either.
     let d = ControllerData::paper_default();
-    let f = Inst::new(&d.description().unwrap().info.guid, None);
+    let f = Inst::new(&API, &d.description().unwrap().info.guid, None);
     f.init();
     assert_eq!(f.step(0.0, 0.5), OK);
 }
@@ -129,7 +101,7 @@ fn no_h_warning_without_h_max() {
 #[test]
 fn x_hat_leaving_the_region_warns_once() {
     let (dir, guid) = resources("warn-region", None);
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     let l = Layout::of(&TsModel::paper());
     f.init();
     // y = 1.9: x_hat2 slides onto y inside the region [-2, 2].
@@ -182,7 +154,7 @@ fn x_hat_leaving_the_region_warns_once() {
 #[test]
 fn a_disabled_warning_category_is_not_logged() {
     let (dir, guid) = resources("warn-off", Some(serde_json::json!(0.05)));
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     let cat = CString::new("logStatusWarning").unwrap();
     let cats = [cat.as_ptr()];
     assert_eq!(unsafe { fmi2SetDebugLogging(f.c, 0, 1, cats.as_ptr()) }, OK);
@@ -191,7 +163,7 @@ fn a_disabled_warning_category_is_not_logged() {
     // logging on, so the info messages of instantiate and initialise are there).
     assert_eq!(f.step(0.0, 0.1), WARNING);
     let m = f.messages();
-    assert!(m.iter().all(|(s, _)| *s as u32 != WARNING as u32), "{m:?}");
+    assert!(m.iter().all(|m| m.status != WARNING), "{m:?}");
     assert!(!m.is_empty(), "logging is on: the info messages are logged");
 }
 
@@ -203,7 +175,7 @@ fn fig1_run_does_not_warn() {
     let model = TsModel::paper();
     // h_max of the published gains (design/tests/sampled.rs): 0.1124 s.
     let (dir, guid) = resources("warn-fig1", Some(serde_json::json!(0.1124)));
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     let l = Layout::of(&model);
     f.init();
     let mut plant = ts_model::runtime::Plant::new(&model).unwrap();

@@ -8,11 +8,11 @@
 
 extern crate tsfmu_plant as fmu_lib;
 
-#[path = "../../fmu-controller/tests/common/host.rs"]
-mod host;
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
+use fmi2_testkit::*;
 use fmu_lib::*;
-use host::*;
 use plant_model::{describe, Layout, PlantData};
 use std::ptr;
 use ts_model::runtime::Plant;
@@ -28,7 +28,7 @@ fn paper() -> (PlantData, String, Layout) {
 
 fn instance() -> (Inst, PlantData, Layout) {
     let (d, guid, l) = paper();
-    (Inst::new(&guid, None), d, l)
+    (Inst::new(&API, &guid, None), d, l)
 }
 
 fn u_at(t: f64) -> f64 {
@@ -199,7 +199,7 @@ fn resources_select_the_model() {
     assert_eq!(vars.len(), 2 + 2 + 3 + 3 + 1 + 1);
     let guid = plant_model::guid(&info, &vars, &text).unwrap();
     assert_ne!(guid, paper().1);
-    let f = Inst::new(&guid, Some(&file_uri(&dir)));
+    let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     f.init();
     // y = (x2, x3) with x(0) = [0.5, -0.5, 0.5].
     assert_eq!(f.reals(&[l.y, l.y + 1, l.x]), [-0.5, 0.5, 0.5]);
@@ -208,7 +208,9 @@ fn resources_select_the_model() {
     assert_eq!(f.reals(&[l.y, l.y + 1]), [x[1], x[2]]);
 
     std::fs::remove_file(dir.join("model.toml")).unwrap();
-    let msgs = Inst::try_new(&guid, Some(&file_uri(&dir))).err().unwrap();
+    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&dir)))
+        .err()
+        .unwrap();
     assert!(msgs.iter().any(|m| m.contains("model.toml")), "{msgs:?}");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -9,10 +9,10 @@
 
 extern crate tsfmu_plant as fmu_lib;
 
-#[path = "../../fmu-controller/tests/common/host.rs"]
-mod host;
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use host::*;
+use fmi2_testkit::*;
 use plant_model::PlantData;
 use std::path::Path;
 use std::sync::mpsc;
@@ -25,7 +25,7 @@ fn instantiate(guid: &str, dir: &Path) -> (Result<(), Vec<String>>, Duration) {
     let (guid, uri) = (guid.to_string(), file_uri(dir));
     let t0 = Instant::now();
     std::thread::spawn(move || {
-        let _ = tx.send(Inst::try_new(&guid, Some(&uri)).map(drop));
+        let _ = tx.send(Inst::try_new(&API, &guid, Some(&uri)).map(drop));
     });
     match rx.recv_timeout(LIMIT) {
         Ok(r) => (r, t0.elapsed()),

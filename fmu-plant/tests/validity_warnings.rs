@@ -7,10 +7,10 @@
 
 extern crate tsfmu_plant as fmu_lib;
 
-#[path = "../../fmu-controller/tests/common/host.rs"]
-mod host;
+/// The FMU crate's functions, for the test host.
+const API: Api = fmi_api!(fmu_lib);
 
-use host::*;
+use fmi2_testkit::*;
 use plant_model::{describe, PlantData};
 use ts_model::runtime::closed_loop::published_gains;
 use ts_model::runtime::ObserverController;
@@ -20,8 +20,8 @@ const H: f64 = 1e-3;
 fn warnings(f: &Inst) -> Vec<String> {
     f.messages()
         .into_iter()
-        .filter(|(s, _)| *s == WARNING)
-        .map(|m| m.1)
+        .filter(|m| m.status == WARNING)
+        .map(|m| m.text)
         .collect()
 }
 
@@ -30,7 +30,7 @@ fn fig1_run_does_not_warn() {
     let d = PlantData::paper_default();
     let guid = d.description().unwrap().info.guid;
     let l = describe(&d.model).unwrap().2;
-    let f = Inst::new(&guid, None);
+    let f = Inst::new(&API, &guid, None);
     f.init();
     let mut oc = ObserverController::new(&d.model, &published_gains(&d.model).unwrap()).unwrap();
     let mut x_hat = [0.0, 0.0];

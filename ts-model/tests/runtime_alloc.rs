@@ -1,40 +1,12 @@
 //! The per-step functions run inside fmi2DoStep: they must not touch the heap.
 
 mod runtime_common;
+use fmi2_testkit::alloc::{allocations, Counting};
 use runtime_common::*;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use ts_model::runtime::{Injection, ObserverController, Plant};
-
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static ALLOC: Counting = Counting;
-
-/// Allocations made by `f` on this thread (the test harness runs other tests on other threads).
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = COUNT.with(Cell::get);
-    f();
-    COUNT.with(Cell::get) - before
-}
 
 #[test]
 fn steps_control_and_prepare_do_not_allocate() {

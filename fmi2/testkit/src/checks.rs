@@ -1,7 +1,11 @@
 //! Reliability checks run on both FMUs: numerical faults, parallel instances, FMU state round
 //! trips and damaged state bytes. Each returns figures for the report and panics on a failure.
 
-use super::*;
+use crate::api::{status_name, DISCARD, ERROR, OK, WARNING};
+use crate::inst::Inst;
+use crate::state_bytes::reseal;
+use crate::target::Target;
+use fmi2_export::sys::*;
 
 pub const H: f64 = 1e-3;
 
@@ -58,7 +62,7 @@ pub struct FaultTally {
 /// After fmi2Discard: a Discard message, LastSuccessfulTime = the failed step's start, outputs
 /// unchanged and finite, terminated unless a shorter step may succeed, and the master can
 /// restore `saved` and go on.
-fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, what: &str) {
+fn check_discard(t: &Target, i: &Inst, before: &[f64], saved: fmi2FMUstate, what: &str) {
     let discards = i.texts(DISCARD);
     assert!(
         !discards.is_empty(),
@@ -67,12 +71,14 @@ fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, 
     let (s, last) = i.last_successful_time();
     assert_eq!(s, OK, "{what}");
     assert_eq!(
-        last, i.time,
+        last,
+        i.time.get(),
         "{what}: fmi2LastSuccessfulTime must be where the step started"
     );
     let now = finite_outputs(t, i).unwrap_or_else(|e| panic!("{what}: after Discard: {e}"));
     assert_eq!(now, before, "{what}: outputs changed by a discarded step");
     let mut term = -1;
+    // SAFETY: a live instance and a valid out-pointer.
     let s = unsafe {
         (i.api.get_boolean_status.unwrap())(i.c, fmi2StatusKind_fmi2Terminated, &mut term)
     };
@@ -93,7 +99,7 @@ fn check_discard(t: &Target, i: &mut Inst, before: &[f64], saved: fmi2FMUstate, 
     let ins = t.real_inputs();
     assert_eq!(i.set_reals(&ins, &vec![0.0; ins.len()]), OK);
     assert_eq!(
-        i.step(H),
+        i.advance(H),
         OK,
         "{what}: step after restoring: {:?}",
         i.messages()
@@ -111,9 +117,9 @@ pub fn huge_inputs(t: &Target) -> FaultTally {
     values.extend(neg);
     for &vr in &t.real_inputs() {
         for &x in &values {
-            let mut i = t.instance("fault");
+            let i = t.instance("fault");
             i.initialize(None);
-            assert_eq!(i.step(H), OK);
+            assert_eq!(i.advance(H), OK);
             for k in 0..50 {
                 let what = format!("{}: input vr {vr} = {x:e}, step {k}", t.identifier);
                 let before = finite_outputs(t, &i).unwrap_or_else(|e| panic!("{what}: {e}"));
@@ -122,14 +128,14 @@ pub fn huge_inputs(t: &Target) -> FaultTally {
                 // Inputs with direct feedthrough change the outputs right away: re-read.
                 let before = finite_outputs(t, &i).unwrap_or(before);
                 i.clear();
-                match i.step(H) {
+                match i.advance(H) {
                     s if stepped(s) => {
                         tally.ok += 1;
                         finite_outputs(t, &i).unwrap_or_else(|e| panic!("{what}: OK but {e}"));
                     }
                     s if s == DISCARD => {
                         tally.discard += 1;
-                        check_discard(t, &mut i, &before, saved, &what);
+                        check_discard(t, &i, &before, saved, &what);
                         i.free_state(saved);
                         break;
                     }
@@ -150,15 +156,13 @@ pub fn huge_inputs(t: &Target) -> FaultTally {
 /// Discard, or Error with a message (and outputs still finite); never NaN as OK, never a crash.
 pub fn extreme_parameters(t: &Target) -> FaultTally {
     let mut tally = FaultTally::default();
-    let tunables = t.vrs(Ty::Real, |v| {
-        v.causality == Causality::Parameter && v.variability == Variability::Tunable
-    });
+    let tunables = t.tunable_reals();
     for &vr in &tunables {
         for x in [f64::MAX, -f64::MAX, 1e300, -1e300, 1e-300, 0.0, -1.0, 1e12] {
             let what = format!("{}: tunable vr {vr} = {x:e}", t.identifier);
-            let mut i = t.instance("param");
+            let i = t.instance("param");
             i.initialize(None);
-            assert_eq!(i.step(H), OK);
+            assert_eq!(i.advance(H), OK);
             let ins = t.real_inputs();
             assert_eq!(i.set_reals(&ins, &vec![0.5; ins.len()]), OK);
             let s = i.set_reals(&[vr], &[x]);
@@ -173,7 +177,7 @@ pub fn extreme_parameters(t: &Target) -> FaultTally {
                 continue;
             }
             for k in 0..20 {
-                match i.step(H) {
+                match i.advance(H) {
                     s if stepped(s) => {
                         tally.ok += 1;
                         finite_outputs(t, &i)
@@ -209,7 +213,7 @@ pub fn extreme_parameters(t: &Target) -> FaultTally {
 /// Discard restores the saved state and goes on. Returns (steps, discards).
 pub fn random_inputs(t: &Target, seed: u64, steps: usize) -> (usize, usize) {
     let mut rng = Rng(seed);
-    let mut i = t.instance("random");
+    let i = t.instance("random");
     i.initialize(None);
     let ins = t.real_inputs();
     let mut discards = 0;
@@ -220,7 +224,7 @@ pub fn random_inputs(t: &Target, seed: u64, steps: usize) -> (usize, usize) {
         let hi = if rng.below(4) == 0 { 308.2 } else { 2.0 };
         let u: Vec<f64> = ins.iter().map(|_| rng.magnitude(-3.0, hi)).collect();
         assert_eq!(i.set_reals(&ins, &u), OK);
-        match i.step(H) {
+        match i.advance(H) {
             s if stepped(s) => {
                 finite_outputs(t, &i).unwrap_or_else(|e| panic!("step {k}, u = {u:?}: {e}"));
             }
@@ -243,13 +247,13 @@ fn schedule(k: usize, n: usize, m: usize) -> Vec<f64> {
 }
 
 /// Steps one instance `steps` times with `schedule(k, ..)`; the bits of every Real after each step.
-fn trajectory(t: &Target, i: &mut Inst, k: usize, steps: usize) -> Vec<Vec<u64>> {
+fn trajectory(t: &Target, i: &Inst, k: usize, steps: usize) -> Vec<Vec<u64>> {
     let ins = t.real_inputs();
     let all = t.all_reals();
     (0..steps)
         .map(|n| {
             assert_eq!(i.set_reals(&ins, &schedule(k, n, ins.len())), OK);
-            let s = i.step(H);
+            let s = i.advance(H);
             assert!(stepped(s), "instance {k} step {n}: {s} {:?}", i.messages());
             i.real_bits(&all).unwrap()
         })
@@ -260,18 +264,17 @@ fn trajectory(t: &Target, i: &mut Inst, k: usize, steps: usize) -> Vec<Vec<u64>>
 /// and as stepped round-robin in one thread. Returns the number of values compared.
 pub fn parallel_equals_sequential(t: &Target, n: usize, steps: usize) -> usize {
     let fresh = |k: usize| {
-        let mut i = t.instance(&format!("inst{k}"));
+        let i = t.instance(&format!("inst{k}"));
         i.initialize(None);
         i
     };
-    let sequential: Vec<Vec<Vec<u64>>> = (0..n)
-        .map(|k| trajectory(t, &mut fresh(k), k, steps))
-        .collect();
+    let sequential: Vec<Vec<Vec<u64>>> =
+        (0..n).map(|k| trajectory(t, &fresh(k), k, steps)).collect();
     let parallel: Vec<Vec<Vec<u64>>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
             .map(|k| {
-                let mut i = fresh(k);
-                s.spawn(move || trajectory(t, &mut i, k, steps))
+                let i = fresh(k);
+                s.spawn(move || trajectory(t, &i, k, steps))
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
@@ -282,7 +285,7 @@ pub fn parallel_equals_sequential(t: &Target, n: usize, steps: usize) -> usize {
     for step in 0..steps {
         for (k, i) in insts.iter_mut().enumerate() {
             assert_eq!(i.set_reals(&ins, &schedule(k, step, ins.len())), OK);
-            assert!(stepped(i.step(H)));
+            assert!(stepped(i.advance(H)));
             interleaved[k].push(i.real_bits(&t.all_reals()).unwrap());
         }
     }
@@ -309,14 +312,12 @@ pub fn parallel_equals_sequential(t: &Target, n: usize, steps: usize) -> usize {
 /// Returns the number of round trips checked.
 pub fn state_round_trips(t: &Target) -> usize {
     let ins = t.real_inputs();
-    let tunable = t.vrs(Ty::Real, |v| {
-        v.causality == Causality::Parameter && v.variability == Variability::Tunable
-    });
+    let tunable = t.tunable_reals();
     let mut checked = 0;
     for at in [0usize, 1, 17, 250] {
-        let mut a = t.instance("a");
+        let a = t.instance("a");
         a.initialize(None);
-        let _ = trajectory(t, &mut a, 3, at);
+        let _ = trajectory(t, &a, 3, at);
         if at == 17 {
             if let Some(&p) = tunable.first() {
                 let (_, v) = a.get_reals(&[p]);
@@ -325,28 +326,28 @@ pub fn state_round_trips(t: &Target) -> usize {
         }
         let st = a.get_state();
         let bytes = a.serialize(st);
-        let t0 = a.time;
-        let go_on = |i: &mut Inst| {
+        let t0 = a.time.get();
+        let go_on = |i: &Inst| {
             (0..40)
                 .map(|n| {
                     assert_eq!(i.set_reals(&ins, &schedule(3, at + n, ins.len())), OK);
-                    let s = i.step(H);
+                    let s = i.advance(H);
                     assert!(stepped(s), "{s} {:?}", i.messages());
                     i.real_bits(&t.all_reals()).unwrap()
                 })
                 .collect::<Vec<_>>()
         };
-        let reference = go_on(&mut a);
+        let reference = go_on(&a);
         assert_eq!(a.set_state(st), OK);
-        a.time = t0;
-        assert_eq!(go_on(&mut a), reference, "restore in place at step {at}");
-        let mut b = t.instance("b");
-        let (s, sb) = b.deserialize(&bytes);
+        a.time.set(t0);
+        assert_eq!(go_on(&a), reference, "restore in place at step {at}");
+        let b = t.instance("b");
+        let (s, sb) = b.deserialize_status(&bytes);
         assert_eq!(s, OK, "{:?}", b.messages());
         assert_eq!(b.set_state(sb), OK, "{:?}", b.messages());
-        b.time = t0;
+        b.time.set(t0);
         assert_eq!(
-            go_on(&mut b),
+            go_on(&b),
             reference,
             "deserialized into a fresh instance at step {at}"
         );
@@ -362,16 +363,16 @@ pub fn state_round_trips(t: &Target) -> usize {
 /// and no effect; random edits with the checksum recomputed are OK or Error, and a state that is
 /// accepted can be set and stepped without a crash. Returns (rejected, accepted) counts.
 pub fn damaged_state_bytes(t: &Target, random_edits: usize) -> (usize, usize) {
-    let mut a = t.instance("damage");
+    let a = t.instance("damage");
     a.initialize(None);
-    let _ = trajectory(t, &mut a, 1, 5);
+    let _ = trajectory(t, &a, 1, 5);
     let st = a.get_state();
     let bytes = a.serialize(st);
     let before = a.real_bits(&t.all_reals());
     let (mut rejected, mut accepted) = (0, 0);
     let mut expect_error = |a: &Inst, b: &[u8], what: &str| {
         a.clear();
-        let (s, p) = a.deserialize(b);
+        let (s, p) = a.deserialize_status(b);
         assert_eq!(s, ERROR, "{what}: accepted");
         assert!(p.is_null(), "{what}: a state was handed out");
         assert!(!a.texts(ERROR).is_empty(), "{what}: no message");
@@ -402,9 +403,9 @@ pub fn damaged_state_bytes(t: &Target, random_edits: usize) -> (usize, usize) {
             b.drain(cut..cut + rng.below(8).min(b.len() - 8 - cut));
         }
         reseal(&mut b);
-        let mut i = t.instance("edit");
+        let i = t.instance("edit");
         i.initialize(None);
-        let (s, p) = i.deserialize(&b);
+        let (s, p) = i.deserialize_status(&b);
         if s == OK {
             accepted += 1;
             // A consistent edit (say, another time or input value): the layer may take it.
@@ -415,6 +416,7 @@ pub fn damaged_state_bytes(t: &Target, random_edits: usize) -> (usize, usize) {
                 status_name(s)
             );
             let mut last = 0.0;
+            // SAFETY: a live instance and valid out-pointers.
             let _ = unsafe {
                 (i.api.get_real_status.unwrap())(
                     i.c,
@@ -422,7 +424,7 @@ pub fn damaged_state_bytes(t: &Target, random_edits: usize) -> (usize, usize) {
                     &mut last,
                 )
             };
-            let _ = unsafe { (i.api.do_step.unwrap())(i.c, last, H, 1) };
+            let _ = i.step(last, H);
             let _ = i.get_reals(&t.all_reals());
             i.free_state(p);
         } else {

@@ -1,8 +1,5 @@
 //! Panics, logging, independence of instances, threads and the exported symbol set.
-#![cfg(not(target_vendor = "apple"))]
-
-mod common;
-use common::*;
+use crate::common::*;
 use fmi2_export::sys::*;
 use std::ffi::{c_char, CString};
 use std::ptr;
@@ -224,9 +221,9 @@ fn debug_logging_categories() {
 #[test]
 fn a_call_from_inside_the_logger_is_refused_not_deadlocked() {
     let f = Fmu::initialized("reenter");
-    *f.sink.reenter.lock().unwrap() = Some(f.c as usize);
+    let r = reenter(&f, false);
     assert_eq!(f.get_reals(&[55]).0, ERROR);
-    assert_eq!(*f.sink.reentered.lock().unwrap(), [ERROR]);
+    assert_eq!(*r.statuses.lock().unwrap(), [ERROR]);
     assert!(
         f.texts(ERROR)
             .iter()
@@ -243,23 +240,19 @@ fn a_call_from_inside_the_logger_is_refused_not_deadlocked() {
 #[test]
 fn a_logger_that_reenters_on_every_message_is_bounded() {
     let f = Fmu::initialized("reenter-always");
-    f.sink
-        .reenter_always
-        .store(f.c as usize, std::sync::atomic::Ordering::SeqCst);
+    let r = reenter(&f, true);
     assert_eq!(f.get_reals(&[55]).0, ERROR);
-    let max = f.sink.max_depth.load(std::sync::atomic::Ordering::SeqCst);
+    let max = r.max_depth.load(std::sync::atomic::Ordering::SeqCst);
     assert!(
         max <= 2,
         "the logger nested {max} deep (capped by the test at {REENTER_CAP})"
     );
-    let reentered = f.sink.reentered.lock().unwrap().clone();
+    let statuses = r.statuses.lock().unwrap().clone();
     assert!(
-        !reentered.is_empty() && reentered.iter().all(|&s| s == ERROR),
-        "{reentered:?}"
+        !statuses.is_empty() && statuses.iter().all(|&s| s == ERROR),
+        "{statuses:?}"
     );
-    f.sink
-        .reenter_always
-        .store(0, std::sync::atomic::Ordering::SeqCst);
+    r.on.store(false, std::sync::atomic::Ordering::SeqCst);
     assert_eq!(f.step(0.0, 0.1), OK, "the instance is unharmed");
 }
 

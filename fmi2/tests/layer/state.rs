@@ -1,8 +1,5 @@
 //! fmi2Reset and FMU states: get/set, serialize/deserialize, continuing bit for bit.
-#![cfg(not(target_vendor = "apple"))]
-
-mod common;
-use common::*;
+use crate::common::*;
 use fmi2_export::sys::*;
 use std::ptr;
 

@@ -1,8 +1,5 @@
 //! Instantiation, call order, arguments and stepping, called as a host would.
-#![cfg(not(target_vendor = "apple"))]
-
-mod common;
-use common::*;
+use crate::common::*;
 use fmi2_export::sys::*;
 use std::ffi::CString;
 use std::ptr;

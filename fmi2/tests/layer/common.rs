@@ -1,15 +1,16 @@
-//! A first-order lag behind the layer, exported with `export_fmi2!` into the test binary, and a
-//! small host that calls the C functions through raw pointers like an importer would.
-#![allow(dead_code)]
+//! A first-order lag behind the layer, exported with `export_fmi2!` into the test binary, and
+//! `Fmu`, its instance for these tests (over the test kit's logger `Sink`), calling the C
+//! functions through raw pointers like an importer would.
 
 use fmi2_export::model_description::{model_guid, Initial, ModelInfo, ScalarVariable};
 use fmi2_export::sys::*;
 use fmi2_export::{Model, ModelError, StepOutcome, Values};
-use std::ffi::{c_char, c_void, CStr, CString};
-use std::path::{Path, PathBuf};
+pub use fmi2_testkit::logger::{callbacks, Msg, Sink};
+use std::ffi::CString;
+use std::path::Path;
 use std::ptr;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, OnceLock};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 
 pub const U: u32 = 0;
 pub const Y: u32 = 1;
@@ -82,7 +83,6 @@ pub struct Lag {
     guid: String,
     steps: u64,
     inv_tau: f64,
-    pub resources: Option<PathBuf>,
 }
 
 impl Model for Lag {
@@ -97,7 +97,6 @@ impl Model for Lag {
             guid: lag_guid().to_string(),
             steps: 0,
             inv_tau: f64::NAN,
-            resources: resources.map(Path::to_path_buf),
         })
     }
     fn variables(&self) -> &[ScalarVariable] {
@@ -191,110 +190,48 @@ impl Model for OtherLag {
     }
 }
 
-/// One logged message.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Msg {
-    pub env: usize,
-    pub instance: String,
-    pub status: fmi2Status,
-    pub category: String,
-    pub format: String,
-    pub text: String,
-}
-
-/// What the logger receives; its address is the componentEnvironment.
+/// A logger that calls fmi2GetReal(y) on the instance from inside every message (`every`) or
+/// from the next message only; the statuses those calls got and how deeply the logger nested
+/// (the logger stops by itself at `REENTER_CAP` instead of overflowing the stack).
 #[derive(Default)]
-pub struct Sink {
-    pub messages: Mutex<Vec<Msg>>,
-    /// When set, the next message makes the logger call fmi2GetReal on this component (once)
-    /// and record the status in `reentered`: a re-entrancy check.
-    pub reenter: Mutex<Option<usize>>,
-    pub reentered: Mutex<Vec<fmi2Status>>,
-    /// When non-zero, every message makes the logger call fmi2GetReal on this component (a
-    /// logger that re-enters on every message); `depth`/`max_depth` count how deeply the
-    /// logger's calls nest, stopped by the logger itself at `REENTER_CAP`.
-    pub reenter_always: AtomicUsize,
-    pub depth: AtomicUsize,
+pub struct Reentry {
+    pub statuses: Mutex<Vec<fmi2Status>>,
+    depth: AtomicUsize,
     pub max_depth: AtomicUsize,
+    pub on: AtomicBool,
+    once: bool,
 }
 
-/// The nesting at which the re-entering logger stops by itself (instead of overflowing the stack).
+/// The nesting at which the re-entering logger stops by itself.
 pub const REENTER_CAP: usize = 50;
 
-// A non-variadic function with the logger's fixed arguments plus one `const char*`: called
-// through the variadic pointer type, the first variadic argument arrives where `text` is read.
-// That holds for the SysV x86-64, AAPCS64 (Linux) and Win64 conventions; Apple arm64 passes
-// variadic arguments on the stack, hence the cfg on the test files.
-unsafe extern "C" fn record(
-    env: *mut c_void,
-    name: *const c_char,
-    status: fmi2Status,
-    cat: *const c_char,
-    fmt: *const c_char,
-    text: *const c_char,
-) {
-    let s = |p: *const c_char| {
-        if p.is_null() {
-            "<NULL>".to_string()
-        } else {
-            CStr::from_ptr(p).to_string_lossy().into_owned()
-        }
-    };
-    let sink = &*(env as *const Sink);
-    sink.messages.lock().unwrap().push(Msg {
-        env: env as usize,
-        instance: s(name),
-        status,
-        category: s(cat),
-        format: s(fmt),
-        text: s(text),
+/// Makes `f`'s logger re-enter `f` (see [`Reentry`]).
+pub fn reenter(f: &Fmu, every: bool) -> Arc<Reentry> {
+    let r = Arc::new(Reentry {
+        on: AtomicBool::new(true),
+        once: !every,
+        ..Reentry::default()
     });
-    let always = sink.reenter_always.load(Ordering::SeqCst);
-    if always != 0 {
-        let d = sink.depth.fetch_add(1, Ordering::SeqCst) + 1;
-        sink.max_depth.fetch_max(d, Ordering::SeqCst);
+    let (hook, c) = (r.clone(), f.c as usize);
+    let set = f.sink.hook.set(Box::new(move |_| {
+        if !hook.on.load(Ordering::SeqCst) {
+            return;
+        }
+        if hook.once {
+            hook.on.store(false, Ordering::SeqCst);
+        }
+        let d = hook.depth.fetch_add(1, Ordering::SeqCst) + 1;
+        hook.max_depth.fetch_max(d, Ordering::SeqCst);
         if d < REENTER_CAP {
             let mut out = 0.0;
-            let st = fmi2GetReal(always as fmi2Component, &Y, 1, &mut out);
-            sink.reentered.lock().unwrap().push(st);
+            // SAFETY: a valid value reference array and out-pointer.
+            let st = unsafe { fmi2GetReal(c as fmi2Component, &Y, 1, &mut out) };
+            hook.statuses.lock().unwrap().push(st);
         }
-        sink.depth.fetch_sub(1, Ordering::SeqCst);
-        return;
-    }
-    let target = sink.reenter.lock().unwrap().take();
-    if let Some(c) = target {
-        let mut out = 0.0;
-        let st = fmi2GetReal(c as fmi2Component, &Y, 1, &mut out);
-        sink.reentered.lock().unwrap().push(st);
-    }
-}
-
-pub fn logger() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        fmi2Status,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    // SAFETY: see `record`.
-    Some(unsafe {
-        std::mem::transmute::<
-            Fixed,
-            unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-        >(record as Fixed)
-    })
-}
-
-pub fn callbacks(sink: &Sink) -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: logger(),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: sink as *const Sink as *mut c_void,
-    }
+        hook.depth.fetch_sub(1, Ordering::SeqCst);
+    }));
+    assert!(set.is_ok(), "one hook per instance");
+    r
 }
 
 pub const OK: fmi2Status = fmi2Status_fmi2OK;
@@ -374,9 +311,6 @@ impl Fmu {
 
     pub fn messages(&self) -> Vec<Msg> {
         self.sink.messages.lock().unwrap().clone()
-    }
-    pub fn clear(&self) {
-        self.sink.messages.lock().unwrap().clear();
     }
     /// Texts of the messages logged with `status`.
     pub fn texts(&self, status: fmi2Status) -> Vec<String> {

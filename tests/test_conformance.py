@@ -157,6 +157,38 @@ def test_fmpy_validate_and_simulate_alone(fmu):
         assert np.abs(x[:, -1]).max() > 1e3 * np.abs(x[:, 0]).max(), label
 
 
+def test_model_file_units_reach_both_fmus(three_state):
+    """[units] of examples/three_state.toml: declared with SI base units and display units, and
+    given to the variables of x, u, y in both FMUs (x_hat, x_hat0, e_y take those of x and y)."""
+    want = {"x2": ("rad", "deg"), "x3": ("rad/s", "rpm"), "y1": ("rad", "deg"),
+            "y2": ("rad/s", "rpm"), "u1": ("N.m", None), "u2": ("N.m", None)}
+    names = {  # FMU variable -> model variable, per FMU
+        "plant": {"x[2]": "x2", "x[3]": "x3", "x0[2]": "x2", "y[1]": "y1", "y[2]": "y2",
+                  "u[1]": "u1", "u[2]": "u2", "x[1]": None},
+        "controller": {"x_hat[2]": "x2", "x_hat0[3]": "x3", "y[1]": "y1", "e_y[2]": "y2",
+                       "u[2]": "u2", "x_hat[1]": None, "dt": "time"},
+    }
+    for which, table in names.items():
+        md = read_model_description(str(getattr(three_state, which)))
+        units = {u.name: u for u in md.unitDefinitions}
+        assert [b for b in (units["rad"].baseUnit.rad, units["N.m"].baseUnit.kg,
+                            units["N.m"].baseUnit.m, units["N.m"].baseUnit.s)] == [1, 1, 2, -2]
+        deg = units["rad"].displayUnits[0]
+        assert deg.name == "deg" and abs(deg.factor * np.pi / 2 - 90) < 1e-12
+        by_name = {v.name: v for v in md.modelVariables}
+        for fmu_var, model_var in table.items():
+            v = by_name[fmu_var]
+            if model_var is None:
+                assert v.unit is None, (which, fmu_var)
+            elif model_var == "time":
+                assert v.unit == "s", (which, fmu_var)
+            else:
+                unit, display = want[model_var]
+                assert (v.unit, v.displayUnit) == (unit, display), (which, fmu_var)
+        if which == "plant":
+            assert by_name["c"].unit == "1/s"
+
+
 # ---------------------------------------------------------------- OMSimulator
 
 def omsimulator(path, tmp_path, stop, h):

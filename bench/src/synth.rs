@@ -95,6 +95,7 @@ pub fn model(nx: usize, ny: usize, s: usize, seed: u64) -> TsModel {
         },
         published: None,
         region: None,
+        units: Default::default(),
         source: format!("synth {nx} {ny} {s} {seed}"),
     }
 }

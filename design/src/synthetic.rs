@@ -87,6 +87,7 @@ pub fn random_model(nx: usize, s: usize, seed: u64) -> TsModel {
             u: Vec::new(),
             points: 2,
         }),
+        units: Default::default(),
         source: format!("random {nx} {s} {seed}"),
     }
 }

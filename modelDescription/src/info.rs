@@ -59,11 +59,21 @@ impl Default for BaseUnit {
     }
 }
 
+/// A `<DisplayUnit>` of a unit (FMI 2.0 2.2.2): value_display = factor * value_unit + offset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DisplayUnit {
+    pub name: String,
+    pub factor: f64,
+    pub offset: f64,
+}
+
 /// One `<Unit>` of `<UnitDefinitions>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Unit {
     pub name: String,
     pub base: Option<BaseUnit>,
+    /// The display units a variable of this unit may name in `displayUnit`.
+    pub display_units: Vec<DisplayUnit>,
 }
 
 impl Unit {
@@ -71,10 +81,20 @@ impl Unit {
         Unit {
             name: name.into(),
             base: None,
+            display_units: Vec::new(),
         }
     }
     pub fn with_base(mut self, base: BaseUnit) -> Self {
         self.base = Some(base);
+        self
+    }
+    /// Adds a display unit (value_display = factor * value + offset).
+    pub fn with_display(mut self, name: impl Into<String>, factor: f64, offset: f64) -> Self {
+        self.display_units.push(DisplayUnit {
+            name: name.into(),
+            factor,
+            offset,
+        });
         self
     }
 }

@@ -9,12 +9,13 @@ mod info;
 mod names;
 mod render;
 mod structure;
+pub mod units;
 mod validate;
 mod variable;
 
 pub use guid::{guid, hash128, model_guid, GUID_PLACEHOLDER};
 pub use info::{
-    BaseUnit, CoSimulationCapabilities, DefaultExperiment, LogCategory, ModelInfo,
+    BaseUnit, CoSimulationCapabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelInfo,
     NamingConvention, Unit, LOG_CATEGORIES,
 };
 pub use render::{escape_attr, format_f64, render};

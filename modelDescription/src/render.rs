@@ -138,10 +138,13 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
         x.push_str("  <UnitDefinitions>\n");
         for u in &info.units {
             let name = Attrs::new().s("name", &u.name).0;
+            if u.base.is_none() && u.display_units.is_empty() {
+                let _ = writeln!(x, "    <Unit{name}/>");
+                continue;
+            }
+            let _ = writeln!(x, "    <Unit{name}>");
             match &u.base {
-                None => {
-                    let _ = writeln!(x, "    <Unit{name}/>");
-                }
+                None => {}
                 Some(b) => {
                     let mut a = Attrs::new();
                     for (n, e) in [
@@ -161,9 +164,17 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
                     let a = a
                         .f("factor", (b.factor != 1.0).then_some(b.factor))
                         .f("offset", (b.offset != 0.0).then_some(b.offset));
-                    let _ = writeln!(x, "    <Unit{name}>\n      <BaseUnit{}/>\n    </Unit>", a.0);
+                    let _ = writeln!(x, "      <BaseUnit{}/>", a.0);
                 }
             }
+            for d in &u.display_units {
+                let a = Attrs::new()
+                    .s("name", &d.name)
+                    .f("factor", (d.factor != 1.0).then_some(d.factor))
+                    .f("offset", (d.offset != 0.0).then_some(d.offset));
+                let _ = writeln!(x, "      <DisplayUnit{}/>", a.0);
+            }
+            x.push_str("    </Unit>\n");
         }
         x.push_str("  </UnitDefinitions>\n");
     }
@@ -215,6 +226,7 @@ fn render_variable(x: &mut String, v: &ScalarVariable) {
             "Real",
             Attrs::new()
                 .opt_s("unit", r.unit.as_deref())
+                .opt_s("displayUnit", r.display_unit.as_deref())
                 .f("min", r.min)
                 .f("max", r.max)
                 .f("nominal", r.nominal)

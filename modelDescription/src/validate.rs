@@ -1,7 +1,7 @@
 //! Rules a table and its `ModelInfo` must satisfy (FMI 2.0 spec 2.2; fmpy's validate_fmu checks
 //! are a subset of these).
 
-use crate::info::{ModelInfo, NamingConvention};
+use crate::info::{ModelInfo, NamingConvention, Unit};
 use crate::names::{check_name, check_xml_text};
 use crate::structure::{is_initial_known, is_initial_unknown, is_output_known};
 use crate::variable::{
@@ -46,6 +46,14 @@ pub enum Problem {
     IllegalName { name: String, reason: String },
     #[error("variable {name:?}: unit {unit:?} is not defined in UnitDefinitions")]
     UndefinedUnit { name: String, unit: String },
+    #[error(
+        "variable {name:?}: displayUnit {display:?} is not a DisplayUnit of its unit {unit:?}"
+    )]
+    UndefinedDisplayUnit {
+        name: String,
+        unit: String,
+        display: String,
+    },
     #[error("variable {name:?}: {what} is NaN")]
     NaN { name: String, what: &'static str },
     #[error("variable {name:?}: nominal {value} must be finite and > 0")]
@@ -134,14 +142,25 @@ pub fn validate(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<(), Validat
     let mut p = Vec::new();
     check_info(info, &mut p);
     check_variables(vars, info.naming, &mut p);
-    let units: HashSet<&str> = info.units.iter().map(|u| u.name.as_str()).collect();
+    let units: HashMap<&str, &Unit> = info.units.iter().map(|u| (u.name.as_str(), u)).collect();
     for v in vars {
         if let Kind::Real(a) = &v.kind {
-            if let Some(u) = &a.unit {
-                if !units.contains(u.as_str()) {
-                    p.push(Problem::UndefinedUnit {
+            let unit = a.unit.as_deref().unwrap_or("");
+            if a.unit.is_some() && !units.contains_key(unit) {
+                p.push(Problem::UndefinedUnit {
+                    name: v.name.clone(),
+                    unit: unit.to_string(),
+                });
+            }
+            if let Some(d) = &a.display_unit {
+                let known = units
+                    .get(unit)
+                    .is_some_and(|u| u.display_units.iter().any(|x| &x.name == d));
+                if !known {
+                    p.push(Problem::UndefinedDisplayUnit {
                         name: v.name.clone(),
-                        unit: u.clone(),
+                        unit: unit.to_string(),
+                        display: d.clone(),
                     });
                 }
             }
@@ -234,6 +253,26 @@ fn check_info(info: &ModelInfo, p: &mut Vec<Problem>) {
         }
         if let Err(reason) = check_xml_text(&u.name) {
             p.push(bad_info("UnitDefinitions", &u.name, &reason));
+        }
+        let mut seen_display = HashSet::new();
+        for d in &u.display_units {
+            if d.name.is_empty() || !seen_display.insert(d.name.as_str()) {
+                p.push(bad_info(
+                    "UnitDefinitions",
+                    &d.name,
+                    "display unit names must be non-empty and unique within their unit",
+                ));
+            }
+            if let Err(reason) = check_xml_text(&d.name) {
+                p.push(bad_info("UnitDefinitions", &d.name, &reason));
+            }
+            if !(d.factor.is_finite() && d.factor != 0.0 && d.offset.is_finite()) {
+                p.push(bad_info(
+                    "UnitDefinitions",
+                    &d.name,
+                    "DisplayUnit factor must be finite and non-zero, offset finite",
+                ));
+            }
         }
         if let Some(b) = &u.base {
             if !(b.factor.is_finite() && b.factor != 0.0 && b.offset.is_finite()) {

@@ -83,6 +83,8 @@ pub struct RealAttrs {
     pub start: Option<f64>,
     /// Must name a unit of `ModelInfo::units`.
     pub unit: Option<String>,
+    /// Must name a display unit of `unit` (FMI 2.0 2.2.7: only with a unit).
+    pub display_unit: Option<String>,
     pub min: Option<f64>,
     pub max: Option<f64>,
     pub nominal: Option<f64>,
@@ -278,6 +280,11 @@ impl ScalarVariable {
     /// Unit of a Real (panics on other types, see [`Self::start`]).
     pub fn unit(mut self, unit: impl Into<String>) -> Self {
         self.real_attrs_mut("unit").unit = Some(unit.into());
+        self
+    }
+    /// Display unit of a Real (panics on other types, see [`Self::start`]).
+    pub fn display_unit(mut self, unit: impl Into<String>) -> Self {
+        self.real_attrs_mut("displayUnit").display_unit = Some(unit.into());
         self
     }
     /// Nominal value of a Real.

@@ -134,6 +134,13 @@ fn model_level_sections() {
             ..Default::default()
         })
     );
+    let mm = &units[1].display_unit;
+    assert_eq!((mm.len(), mm[0].name.as_str()), (1, "mm"));
+    assert_eq!((mm[0].factor, mm[0].offset), (Some(1000.0), None));
+    assert!(
+        xml.contains(r#"<Real unit="m" displayUnit="mm" start="0.0"/>"#),
+        "{xml}"
+    );
     assert!(xml.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription"));
     assert!(
         md.guid.starts_with('{') && md.guid.len() == 38,
@@ -332,6 +339,32 @@ fn duplicates_units_ranges_and_dependencies() {
         matches!(p.as_slice(), [Problem::UndefinedUnit { .. }]),
         "{p:?}"
     );
+    // A displayUnit must be one of its unit's DisplayUnits (FMI 2.0 2.2.7).
+    let mut with_rad = i.clone();
+    with_rad
+        .units
+        .push(model_description::Unit::new("rad").with_display("deg", 57.3, 0.0));
+    let p = problems(
+        &with_rad,
+        &[ScalarVariable::real("x", 0)
+            .parameter()
+            .start(1.0)
+            .unit("rad")
+            .display_unit("rpm")],
+    );
+    assert!(
+        matches!(p.as_slice(), [Problem::UndefinedDisplayUnit { display, .. }] if display == "rpm"),
+        "{p:?}"
+    );
+    let p = problems(
+        &with_rad,
+        &[ScalarVariable::real("x", 0)
+            .parameter()
+            .start(1.0)
+            .unit("rad")
+            .display_unit("deg")],
+    );
+    assert!(p.is_empty(), "{p:?}");
     let p = problems(
         &i,
         &[ScalarVariable::real("x", 0).parameter().start(5.0).max(2.0)],

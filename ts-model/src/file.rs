@@ -10,6 +10,7 @@ mod convert;
 mod locate;
 mod raw;
 mod text;
+mod units;
 
 pub use assemble::{MAX_GRID, MAX_POINTS};
 pub use checks::{DEFAULT_Y_BOX, MEMBERSHIP_TOL};

@@ -7,6 +7,7 @@
 //! - [`regular_file`]: reading model and design files without blocking (regular files only, size cap).
 //! - [`psi`]: the model error psi (3) of the TS model against the plant, on the region grid.
 //! - [`runtime`]: observer (31) with injection (19), controller (34), plant integration.
+//! - [`units`]: the units of the model's variables (`[units]`).
 
 pub mod design_file;
 pub mod expr;
@@ -15,6 +16,7 @@ pub mod model;
 pub mod psi;
 pub mod regular_file;
 pub mod runtime;
+pub mod units;
 
 pub use model::TsModel;
 

@@ -142,6 +142,8 @@ pub struct TsModel {
     pub design: DesignChoices,
     pub published: Option<PublishedGains>,
     pub region: Option<Region>,
+    /// Units of states, inputs, outputs and plant parameters (`[units]`; empty: none given).
+    pub units: crate::units::Units,
     /// The file text this model was read from (shipped in the FMU resources, hashed into the GUID).
     pub source: String,
 }

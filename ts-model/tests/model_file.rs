@@ -599,3 +599,73 @@ fn errors_after_parsing_give_the_line() {
         "{e}"
     );
 }
+
+fn with_units(table: &str) -> String {
+    format!("{PAPER_EXAMPLE_TOML}\n[units]\n{table}\n")
+}
+
+#[test]
+fn units_name_states_inputs_outputs_and_parameters() {
+    let m = parse_model(
+        &with_units("x1 = \"m\"\nx2 = { unit = \"rad\", display = \"deg\" }\nu = \"N\"\nc = \"1\""),
+        "m.toml",
+    )
+    .unwrap();
+    let u = |n: &str| {
+        m.units
+            .get(n)
+            .map(|u| (u.unit.as_str(), u.display.as_deref()))
+    };
+    assert_eq!(u("x1"), Some(("m", None)));
+    assert_eq!(u("x2"), Some(("rad", Some("deg"))));
+    assert_eq!(u("u"), Some(("N", None)));
+    assert_eq!(u("c"), Some(("1", None)));
+    assert_eq!(u("y"), None);
+    // No [units]: no units (the paper example).
+    assert!(TsModel::paper().units.of.is_empty());
+    // A unit outside the catalogue is accepted (declared without BaseUnit).
+    assert!(parse_model(&with_units("x1 = \"furlong\""), "m.toml").is_ok());
+}
+
+#[test]
+fn bad_units_name_their_field() {
+    check(
+        &with_units("z = \"m\""),
+        "units.z",
+        &[
+            "not a state, input, output or plant parameter",
+            "x1, x2, u, y, c",
+        ],
+    );
+    check(
+        &with_units("x2 = { unit = \"rad\", display = \"grad\" }"),
+        "units.x2.display",
+        &["unknown display unit \"grad\"", "deg"],
+    );
+    check(
+        &with_units("x2 = { unit = \"furlong\", display = \"mile\" }"),
+        "units.x2.display",
+        &["knows no display unit of \"furlong\""],
+    );
+    check(&with_units("x1 = 3"), "units.x1", &["expected a unit name"]);
+    check(
+        &with_units("x1 = { display = \"deg\" }"),
+        "units.x1.unit",
+        &["missing"],
+    );
+    check(
+        &with_units("x1 = { unit = \"m\", scale = 2 }"),
+        "units.x1.scale",
+        &["unknown key"],
+    );
+    check(
+        &with_units("x1 = \" m\""),
+        "units.x1",
+        &["surrounding spaces"],
+    );
+    check(
+        &with_units("x1 = \"\""),
+        "units.x1",
+        &["1 to 64 characters"],
+    );
+}

@@ -87,6 +87,7 @@ pub fn paper_model() -> TsModel {
             u: vec![[-10.0, 10.0]],
             points: POINTS,
         }),
+        units: Default::default(),
         source: "hand-built paper example".into(),
     }
 }

@@ -3,8 +3,8 @@
 
 use crate::data::DataError;
 use model_description::{
-    matrix_name, model_guid, vector_name, BaseUnit, DefaultExperiment, ModelInfo, ScalarVariable,
-    Unit, ValidationErrors,
+    matrix_name, model_guid, vector_name, DefaultExperiment, ModelInfo, ScalarVariable,
+    ValidationErrors,
 };
 use ts_model::design_file::{ControllerGains, Rows};
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
@@ -149,7 +149,7 @@ pub fn describe(
     let mut v = Vec::new();
     for j in 0..ny {
         v.push(
-            ScalarVariable::real(vy(j), l.y + j as u32)
+            model.units.apply(ScalarVariable::real(vy(j), l.y + j as u32), &ys[j])
                 .input()
                 .start(0.0)
                 .describe(format!(
@@ -165,7 +165,12 @@ pub fn describe(
             init.extend((0..nx).map(|i| k_name(r, k, i)));
         }
         v.push(
-            ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32),
+                    &us[k],
+                )
                 .output()
                 .depends_on(&premise_y.iter().map(|&j| vy(j)).collect::<Vec<_>>())
                 .initially_depends_on(&init)
@@ -178,7 +183,12 @@ pub fn describe(
     }
     for i in 0..nx {
         v.push(
-            ScalarVariable::real(vector_name("x_hat", i + 1), l.x_hat + i as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("x_hat", i + 1), l.x_hat + i as u32),
+                    &xs[i],
+                )
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&[vx0(i)])
@@ -189,7 +199,12 @@ pub fn describe(
         let mut init = vec![vy(j)];
         init.extend(all_x0.iter().cloned());
         v.push(
-            ScalarVariable::real(vector_name("e_y", j + 1), l.e_y + j as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("e_y", j + 1), l.e_y + j as u32),
+                    &ys[j],
+                )
                 .output()
                 .depends_on(&[vy(j)])
                 .initially_depends_on(&init)
@@ -273,7 +288,9 @@ pub fn describe(
     }
     for i in 0..nx {
         v.push(
-            ScalarVariable::real(vx0(i), l.x_hat0 + i as u32)
+            model
+                .units
+                .apply(ScalarVariable::real(vx0(i), l.x_hat0 + i as u32), &xs[i])
                 .parameter()
                 .start(0.0)
                 .describe(format!("initial observer estimate of state {}", xs[i])),
@@ -333,10 +350,7 @@ pub fn describe(
         tolerance: None,
         step_size: Some(1e-3),
     };
-    info.units = vec![Unit::new("s").with_base(BaseUnit {
-        s: 1,
-        ..BaseUnit::default()
-    })];
+    info.units = model_description::units::definitions_for(&v);
     Ok((info, v))
 }
 

@@ -3,8 +3,7 @@
 
 use crate::data::DataError;
 use model_description::{
-    model_guid, vector_name, BaseUnit, DefaultExperiment, ModelInfo, ScalarVariable, Unit,
-    ValidationErrors,
+    model_guid, vector_name, DefaultExperiment, ModelInfo, ScalarVariable, ValidationErrors,
 };
 use ts_model::runtime::plant::DEFAULT_DT;
 use ts_model::TsModel;
@@ -100,7 +99,12 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     let mut v = Vec::new();
     for k in 0..l.nu {
         v.push(
-            ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32),
+                    &us[k],
+                )
                 .input()
                 .start(0.0)
                 .describe(format!("plant input {} (held over each step)", us[k])),
@@ -112,7 +116,12 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
             .map(|i| x0_names[i].clone())
             .collect();
         v.push(
-            ScalarVariable::real(vector_name("y", j + 1), l.y + j as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("y", j + 1), l.y + j as u32),
+                    &ys[j],
+                )
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&row)
@@ -121,7 +130,12 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     }
     for i in 0..l.nx {
         v.push(
-            ScalarVariable::real(vector_name("x", i + 1), l.x + i as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(vector_name("x", i + 1), l.x + i as u32),
+                    &xs[i],
+                )
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&[x0_names[i].clone()])
@@ -130,7 +144,12 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
     }
     for i in 0..l.nx {
         v.push(
-            ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32),
+                    &xs[i],
+                )
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -155,7 +174,12 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
             format!("used in {}", used.join("; "))
         };
         v.push(
-            ScalarVariable::real(name.clone(), l.params + n as u32)
+            model
+                .units
+                .apply(
+                    ScalarVariable::real(name.clone(), l.params + n as u32),
+                    name,
+                )
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(
@@ -192,10 +216,7 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
         tolerance: None,
         step_size: Some(1e-3),
     };
-    info.units = vec![Unit::new("s").with_base(BaseUnit {
-        s: 1,
-        ..BaseUnit::default()
-    })];
+    info.units = model_description::units::definitions_for(&v);
     Ok((info, v, l))
 }
 

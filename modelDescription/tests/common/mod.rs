@@ -17,7 +17,7 @@ pub fn info() -> ModelInfo {
             s: 1,
             ..Default::default()
         }),
-        Unit::new("m"),
+        Unit::new("m").with_display("mm", 1000.0, 0.0),
     ];
     info
 }
@@ -28,6 +28,7 @@ pub fn table() -> Vec<ScalarVariable> {
             .input()
             .start(0.0)
             .unit("m")
+            .display_unit("mm")
             .describe("input"),
         ScalarVariable::real("y", 1)
             .output()

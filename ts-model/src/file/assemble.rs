@@ -176,6 +176,13 @@ pub(super) fn assemble(raw: RawModel, text: &str) -> Result<TsModel, Bad> {
         Some(g) => Some(region(g, &n)?),
         None => None,
     };
+    let mut unit_names: Vec<&str> = strs(&raw.states);
+    unit_names.extend(strs(&raw.inputs));
+    unit_names.extend(strs(&raw.outputs));
+    if let Some(p) = &plant {
+        unit_names.extend(p.parameters.iter().map(|(n, _)| n.as_str()));
+    }
+    let units = super::units::units(raw.units.as_ref(), &unit_names)?;
 
     Ok(TsModel {
         name: raw.name.clone(),
@@ -193,6 +200,7 @@ pub(super) fn assemble(raw: RawModel, text: &str) -> Result<TsModel, Bad> {
         design,
         published,
         region,
+        units,
         source: text.to_string(),
     })
 }

@@ -28,6 +28,8 @@ pub(super) struct RawModel {
     pub design: RawDesign,
     pub published: Option<RawPublished>,
     pub region: Option<RawRegion>,
+    /// Optional: units of states, inputs, outputs and plant parameters (`units.rs`).
+    pub units: Option<toml::Table>,
 }
 
 #[derive(Debug, Default, Deserialize)]

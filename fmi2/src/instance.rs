@@ -8,7 +8,7 @@ use crate::host::Host;
 use crate::mode::Mode;
 use crate::values::Values;
 use crate::{sys, Model};
-use model_description::{Causality, Initial, Kind, ScalarVariable, Variability};
+use model_description::{Causality, Kind, ScalarVariable};
 use std::any::Any;
 use std::collections::{BTreeMap, HashSet};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -25,16 +25,16 @@ pub(crate) struct VarMeta {
 
 impl VarMeta {
     fn new(v: &ScalarVariable) -> VarMeta {
-        use Mode::*;
-        let before_init = Instantiated.bit() | InitializationMode.bit();
-        let settable = match (v.causality, v.variability, v.effective_initial()) {
-            (_, Variability::Constant, _) | (Causality::Independent, _, _) => 0,
-            (Causality::Input, _, _) => before_init | StepComplete.bit(),
-            (Causality::Parameter, Variability::Tunable, _) => before_init | StepComplete.bit(),
-            (_, _, Some(Initial::Exact)) => before_init,
-            (_, _, Some(Initial::Approx)) => Instantiated.bit(),
-            _ => 0,
-        };
+        // The FMI rule is model_description's (rules.rs); here it becomes mode bits.
+        let s = model_description::settable(v);
+        let settable = [
+            (s.instantiated, Mode::Instantiated),
+            (s.initialization_mode, Mode::InitializationMode),
+            (s.step_complete, Mode::StepComplete),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .fold(0, |bits, (_, m)| bits | m.bit());
         let initial = v
             .effective_initial()
             .map_or(String::new(), |i| format!(", initial={i}"));

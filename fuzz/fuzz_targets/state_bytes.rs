@@ -15,7 +15,7 @@ fn run<M: Model>(i: &Inst<M>, base: fmi2FMUstate, valid: &[Vec<u8>], data: &[u8]
     // One running instance per FMU, put back into its baseline state before each input
     // (instantiating parses and checks the model, which would dominate the run).
     assert_eq!(unsafe { set_fmu_state::<M>(i.c, base) }, OK);
-    let before = *i.messages;
+    let before = i.messages();
     let (mode, rest) = data.split_first().unwrap();
     let bytes = match mode % 4 {
         // The fuzzer's bytes as they are.
@@ -47,7 +47,7 @@ fn run<M: Model>(i: &Inst<M>, base: fmi2FMUstate, valid: &[Vec<u8>], data: &[u8]
     );
     if s != OK {
         assert!(st.is_null());
-        assert!(*i.messages > before, "rejected without a message");
+        assert!(i.messages() > before, "rejected without a message");
         return;
     }
     unsafe {

@@ -8,6 +8,7 @@ mod guid;
 mod info;
 mod names;
 mod render;
+mod rules;
 mod structure;
 pub mod units;
 mod validate;
@@ -19,9 +20,13 @@ pub use info::{
     NamingConvention, Unit, LOG_CATEGORIES,
 };
 pub use render::{escape_attr, format_f64, render};
-pub use structure::{is_initial_unknown, ModelStructure, Unknown};
+pub use rules::{
+    allowed_initials, is_initial_known, is_initial_unknown, is_output_known, legal_pair, settable,
+    Settable,
+};
+pub use structure::{ModelStructure, Unknown};
 pub use validate::{validate, validate_variables, Problem, ValidationErrors};
 pub use variable::{
-    legal_pair, matrix_name, matrix_names, vector_name, BaseType, Causality, Initial, IntegerAttrs,
-    Kind, RealAttrs, ScalarVariable, Start, Variability,
+    matrix_name, matrix_names, vector_name, BaseType, Causality, Initial, IntegerAttrs, Kind,
+    RealAttrs, ScalarVariable, Start, Variability,
 };

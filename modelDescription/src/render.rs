@@ -2,7 +2,7 @@
 
 use crate::info::{ModelInfo, NamingConvention};
 use crate::structure::{ModelStructure, Unknown};
-use crate::validate::{validate, Problem, ValidationErrors};
+use crate::validate::{validate, validate_variables, Problem, ValidationErrors};
 use crate::variable::{Kind, ScalarVariable};
 use std::fmt::Write;
 
@@ -70,7 +70,8 @@ impl Attrs {
     }
 }
 
-/// Renders modelDescription.xml after [`validate`]; `info.guid` must be set.
+/// Renders modelDescription.xml after [`validate`]; `info.guid` must be set. The elements in
+/// the schema's order, one step each.
 pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, ValidationErrors> {
     validate(info, vars)?;
     if info.guid.is_empty() {
@@ -80,9 +81,38 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
             reason: "must be set before rendering (see model_guid)".into(),
         }]));
     }
-    let structure = ModelStructure::build(vars);
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    render_root(&mut x, info);
+    render_co_simulation(&mut x, info);
+    // Schema order: UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment.
+    render_units(&mut x, info);
+    render_categories(&mut x, info);
+    render_experiment(&mut x, info);
+    x.push_str("  <ModelVariables>\n");
+    for v in vars {
+        render_variable(&mut x, v);
+    }
+    x.push_str("  </ModelVariables>\n");
+    let structure = ModelStructure::build(vars);
+    x.push_str("  <ModelStructure>\n");
+    render_unknowns(&mut x, "Outputs", &structure.outputs);
+    render_unknowns(&mut x, "InitialUnknowns", &structure.initial_unknowns);
+    x.push_str("  </ModelStructure>\n");
+    x.push_str("</fmiModelDescription>\n");
+    Ok(x)
+}
+
+impl ModelStructure {
+    /// Validates the table, then lists Outputs and InitialUnknowns in ModelVariables order.
+    pub fn from_table(vars: &[ScalarVariable]) -> Result<ModelStructure, ValidationErrors> {
+        validate_variables(vars)?;
+        Ok(Self::build(vars))
+    }
+}
+
+/// The `<fmiModelDescription ...>` start tag.
+fn render_root(x: &mut String, info: &ModelInfo) {
     let naming = match info.naming {
         NamingConvention::Flat => "flat",
         NamingConvention::Structured => "structured",
@@ -102,7 +132,10 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
         .s("variableNamingConvention", naming)
         .s("numberOfEventIndicators", "0");
     let _ = writeln!(x, "<fmiModelDescription{}>", root.0);
+}
 
+/// `<CoSimulation .../>`: the model identifier and the capability flags.
+fn render_co_simulation(x: &mut String, info: &ModelInfo) {
     let cs = &info.co_simulation;
     let cs_attrs = Attrs::new()
         .s("modelIdentifier", &info.model_identifier)
@@ -132,8 +165,10 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
             cs.provides_directional_derivative,
         );
     let _ = writeln!(x, "  <CoSimulation{}/>", cs_attrs.0);
+}
 
-    // Schema order: UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment.
+/// `<UnitDefinitions>` (omitted when there are no units).
+fn render_units(x: &mut String, info: &ModelInfo) {
     if !info.units.is_empty() {
         x.push_str("  <UnitDefinitions>\n");
         for u in &info.units {
@@ -178,6 +213,10 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
         }
         x.push_str("  </UnitDefinitions>\n");
     }
+}
+
+/// `<LogCategories>` (omitted when there are none).
+fn render_categories(x: &mut String, info: &ModelInfo) {
     if !info.log_categories.is_empty() {
         x.push_str("  <LogCategories>\n");
         for c in &info.log_categories {
@@ -188,6 +227,10 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
         }
         x.push_str("  </LogCategories>\n");
     }
+}
+
+/// `<DefaultExperiment .../>` (omitted when empty).
+fn render_experiment(x: &mut String, info: &ModelInfo) {
     let de = &info.default_experiment;
     if !de.is_empty() {
         let a = Attrs::new()
@@ -197,19 +240,6 @@ pub fn render(info: &ModelInfo, vars: &[ScalarVariable]) -> Result<String, Valid
             .f("stepSize", de.step_size);
         let _ = writeln!(x, "  <DefaultExperiment{}/>", a.0);
     }
-
-    x.push_str("  <ModelVariables>\n");
-    for v in vars {
-        render_variable(&mut x, v);
-    }
-    x.push_str("  </ModelVariables>\n");
-
-    x.push_str("  <ModelStructure>\n");
-    render_unknowns(&mut x, "Outputs", &structure.outputs);
-    render_unknowns(&mut x, "InitialUnknowns", &structure.initial_unknowns);
-    x.push_str("  </ModelStructure>\n");
-    x.push_str("</fmiModelDescription>\n");
-    Ok(x)
 }
 
 fn render_variable(x: &mut String, v: &ScalarVariable) {

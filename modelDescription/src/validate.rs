@@ -3,10 +3,10 @@
 
 use crate::info::{ModelInfo, NamingConvention, Unit};
 use crate::names::{check_name, check_xml_text};
-use crate::structure::{is_initial_known, is_initial_unknown, is_output_known};
-use crate::variable::{
-    allowed_initials, legal_pair, BaseType, Causality, Initial, Kind, ScalarVariable, Variability,
+use crate::rules::{
+    allowed_initials, is_initial_known, is_initial_unknown, is_output_known, legal_pair,
 };
+use crate::variable::{BaseType, Causality, Initial, Kind, ScalarVariable, Variability};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 

@@ -356,54 +356,6 @@ impl ScalarVariable {
             Kind::Boolean { start } => start.map(Start::Boolean),
         }
     }
-
-    /// The `initial` in force: the declared one, else the spec's default (FMI 2.0 table in 2.2.7);
-    /// `None` where `initial` is not defined (inputs, independent variables) or the pair is illegal.
-    pub fn effective_initial(&self) -> Option<Initial> {
-        if self.initial.is_some() {
-            return self.initial;
-        }
-        allowed_initials(self.causality, self.variability).map(|(default, _)| default)
-    }
-}
-
-/// For a legal causality/variability pair: the default `initial` and all allowed ones; `None` when
-/// `initial` must not be given (input, independent) or the pair is illegal.
-/// FMI 2.0 spec 2.2.7, cases A (exact only), B (calculated/approx), C (any), D/E (none).
-pub(crate) fn allowed_initials(
-    c: Causality,
-    v: Variability,
-) -> Option<(Initial, &'static [Initial])> {
-    use Causality as C;
-    use Initial::*;
-    use Variability as V;
-    const A: &[Initial] = &[Exact];
-    const B: &[Initial] = &[Calculated, Approx];
-    const CASE_C: &[Initial] = &[Calculated, Exact, Approx];
-    match (c, v) {
-        (C::Parameter, V::Fixed | V::Tunable) => Some((Exact, A)),
-        (C::CalculatedParameter, V::Fixed | V::Tunable) => Some((Calculated, B)),
-        (C::Output, V::Constant) | (C::Local, V::Constant) => Some((Exact, A)),
-        (C::Output, V::Discrete | V::Continuous) | (C::Local, V::Discrete | V::Continuous) => {
-            Some((Calculated, CASE_C))
-        }
-        (C::Local, V::Fixed | V::Tunable) => Some((Calculated, B)),
-        _ => None,
-    }
-}
-
-/// Whether a causality/variability pair is legal in FMI 2.0 (spec 2.2.7 table; fmpy's list).
-pub fn legal_pair(c: Causality, v: Variability) -> bool {
-    use Causality as C;
-    use Variability as V;
-    matches!(
-        (c, v),
-        (C::Parameter | C::CalculatedParameter, V::Fixed | V::Tunable)
-            | (C::Input, V::Discrete | V::Continuous)
-            | (C::Output, V::Constant | V::Discrete | V::Continuous)
-            | (C::Local, _)
-            | (C::Independent, V::Continuous)
-    )
 }
 
 /// Structured name of a vector entry, 1-based: `vector_name("x", 2)` is `x[2]`.

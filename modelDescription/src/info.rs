@@ -23,22 +23,34 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
 /// One `<Category>` of `<LogCategories>`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LogCategory {
+    /// The category name (`logEvents`, ...).
     pub name: String,
+    /// What it logs.
     pub description: Option<String>,
 }
 
 /// SI base-unit exponents, factor and offset of a `<BaseUnit>` (value_SI = factor * value + offset).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BaseUnit {
+    /// Exponent of kilogram.
     pub kg: i32,
+    /// Exponent of metre.
     pub m: i32,
+    /// Exponent of second.
     pub s: i32,
+    /// Exponent of ampere.
     pub a: i32,
+    /// Exponent of kelvin.
     pub k: i32,
+    /// Exponent of mole.
     pub mol: i32,
+    /// Exponent of candela.
     pub cd: i32,
+    /// Exponent of radian.
     pub rad: i32,
+    /// value in SI = factor * value + offset.
     pub factor: f64,
+    /// See `factor`.
     pub offset: f64,
 }
 
@@ -62,21 +74,27 @@ impl Default for BaseUnit {
 /// A `<DisplayUnit>` of a unit (FMI 2.0 2.2.2): value_display = factor * value_unit + offset.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DisplayUnit {
+    /// Its name (what `displayUnit` refers to).
     pub name: String,
+    /// display value = factor * value + offset.
     pub factor: f64,
+    /// See `factor`.
     pub offset: f64,
 }
 
 /// One `<Unit>` of `<UnitDefinitions>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Unit {
+    /// The unit's name (what `unit` refers to).
     pub name: String,
+    /// Its SI base unit, if given.
     pub base: Option<BaseUnit>,
     /// The display units a variable of this unit may name in `displayUnit`.
     pub display_units: Vec<DisplayUnit>,
 }
 
 impl Unit {
+    /// A unit with only a name.
     pub fn new(name: impl Into<String>) -> Self {
         Unit {
             name: name.into(),
@@ -84,6 +102,7 @@ impl Unit {
             display_units: Vec::new(),
         }
     }
+    /// With its SI base unit.
     pub fn with_base(mut self, base: BaseUnit) -> Self {
         self.base = Some(base);
         self
@@ -102,13 +121,18 @@ impl Unit {
 /// `<DefaultExperiment>`; all attributes optional.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DefaultExperiment {
+    /// startTime in s.
     pub start_time: Option<f64>,
+    /// stopTime in s.
     pub stop_time: Option<f64>,
+    /// Relative tolerance.
     pub tolerance: Option<f64>,
+    /// Communication step size in s.
     pub step_size: Option<f64>,
 }
 
 impl DefaultExperiment {
+    /// Whether no attribute is set (the element is then omitted).
     pub fn is_empty(&self) -> bool {
         self.start_time.is_none()
             && self.stop_time.is_none()
@@ -120,22 +144,34 @@ impl DefaultExperiment {
 /// `variableNamingConvention`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NamingConvention {
+    /// `flat`: names are arbitrary strings.
     Flat,
+    /// `structured`: `a.b[1,2]` names (FMI 2.0 2.2.9).
     Structured,
 }
 
 /// Capability flags of `<CoSimulation>`. The defaults are what the fmi2-export layer implements.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CoSimulationCapabilities {
+    /// needsExecutionTool
     pub needs_execution_tool: bool,
+    /// canHandleVariableCommunicationStepSize
     pub can_handle_variable_communication_step_size: bool,
+    /// canInterpolateInputs
     pub can_interpolate_inputs: bool,
+    /// maxOutputDerivativeOrder
     pub max_output_derivative_order: u32,
+    /// canRunAsynchronuously (the spelling of the FMI 2.0 schema)
     pub can_run_asynchronuously: bool,
+    /// canBeInstantiatedOnlyOncePerProcess
     pub can_be_instantiated_only_once_per_process: bool,
+    /// canNotUseMemoryManagementFunctions
     pub can_not_use_memory_management_functions: bool,
+    /// canGetAndSetFMUstate
     pub can_get_and_set_fmu_state: bool,
+    /// canSerializeFMUstate
     pub can_serialize_fmu_state: bool,
+    /// providesDirectionalDerivative
     pub provides_directional_derivative: bool,
 }
 
@@ -160,23 +196,33 @@ impl Default for CoSimulationCapabilities {
 /// The model-level attributes and sections of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelInfo {
+    /// modelName
     pub model_name: String,
     /// Name of the binary (binaries/<platform>/<id>.so) and of the `<CoSimulation>` element.
     pub model_identifier: String,
     /// Rendered as the `guid` attribute; see [`crate::model_guid`] to derive it.
     pub guid: String,
+    /// description
     pub description: Option<String>,
+    /// author
     pub author: Option<String>,
+    /// version
     pub version: Option<String>,
+    /// generationTool
     pub generation_tool: Option<String>,
     /// `generationDateAndTime` (xs:dateTime, e.g. "2026-01-02T03:04:05Z"). Not part of the GUID
     /// (`model_guid` hashes what the binary renders, which has none); `tsfmu export` sets it
     /// from a fixed source so that the same inputs give the same bytes.
     pub generation_date_and_time: Option<String>,
+    /// variableNamingConvention
     pub naming: NamingConvention,
+    /// `<DefaultExperiment>`
     pub default_experiment: DefaultExperiment,
+    /// `<LogCategories>`
     pub log_categories: Vec<LogCategory>,
+    /// `<UnitDefinitions>`
     pub units: Vec<Unit>,
+    /// `<CoSimulation>` capabilities
     pub co_simulation: CoSimulationCapabilities,
 }
 

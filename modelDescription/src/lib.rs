@@ -2,7 +2,10 @@
 //!
 //! A model describes its variables once as a `Vec<ScalarVariable>`; the same table drives the
 //! fmi2-export layer (value arrays, settable checks) and [`render`] (the XML), and
-//! [`model_guid`] derives the GUID both sides agree on.
+//! [`model_guid`] derives the GUID both sides agree on. The FMI rules about one variable are in
+//! one place (`rules.rs`: [`legal_pair`], [`allowed_initials`], [`settable`], ...).
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 mod guid;
 mod info;

@@ -8,13 +8,18 @@ use std::collections::HashMap;
 /// (`None`: attribute omitted, i.e. depends on all knowns).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Unknown {
+    /// 1-based index in ModelVariables.
     pub index: usize,
+    /// 1-based indices of the knowns it depends on; None: all.
     pub dependencies: Option<Vec<usize>>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// `<ModelStructure>`: the Outputs and InitialUnknowns lists.
 pub struct ModelStructure {
+    /// `<Outputs>`, in ModelVariables order.
     pub outputs: Vec<Unknown>,
+    /// `<InitialUnknowns>`, in ModelVariables order.
     pub initial_unknowns: Vec<Unknown>,
 }
 

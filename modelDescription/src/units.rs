@@ -14,18 +14,26 @@ pub type Exponents = [i32; 8];
 /// A unit of the catalogue: value_SI = factor * value + offset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KnownUnit {
+    /// The unit's name.
     pub name: &'static str,
+    /// Its SI base-unit exponents.
     pub exponents: Exponents,
+    /// value in SI = factor * value + offset.
     pub factor: f64,
+    /// See `factor`.
     pub offset: f64,
 }
 
 /// A display unit of the catalogue for `unit`: value_display = factor * value + offset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KnownDisplayUnit {
+    /// The unit it displays.
     pub unit: &'static str,
+    /// The display unit's name.
     pub name: &'static str,
+    /// display value = factor * value + offset.
     pub factor: f64,
+    /// See `factor`.
     pub offset: f64,
 }
 

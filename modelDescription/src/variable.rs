@@ -5,33 +5,48 @@ use std::fmt;
 /// FMI 2.0 `causality` (spec 2.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Causality {
+    /// `parameter`: set by the host, fixed or tunable.
     Parameter,
+    /// `calculatedParameter`: computed from parameters.
     CalculatedParameter,
+    /// `input`
     Input,
+    /// `output`
     Output,
+    /// `local`
     Local,
+    /// `independent` (time)
     Independent,
 }
 
 /// FMI 2.0 `variability` (spec 2.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Variability {
+    /// `constant`
     Constant,
+    /// `fixed`: changes only before initialization ends.
     Fixed,
+    /// `tunable`: may change between steps.
     Tunable,
+    /// `discrete`
     Discrete,
+    /// `continuous`
     Continuous,
 }
 
 /// FMI 2.0 `initial` (spec 2.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Initial {
+    /// `exact`: the start value is the value.
     Exact,
+    /// `approx`: the start value is a guess for an iteration.
     Approx,
+    /// `calculated`: computed at initialization.
     Calculated,
 }
 
 impl Causality {
+    /// The XML attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
@@ -45,6 +60,7 @@ impl Causality {
 }
 
 impl Variability {
+    /// The XML attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Variability::Constant => "constant",
@@ -57,6 +73,7 @@ impl Variability {
 }
 
 impl Initial {
+    /// The XML attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Initial::Exact => "exact",
@@ -80,37 +97,53 @@ display_as_str!(Causality, Variability, Initial);
 /// Attributes of a `<Real>` element.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RealAttrs {
+    /// start
     pub start: Option<f64>,
     /// Must name a unit of `ModelInfo::units`.
     pub unit: Option<String>,
     /// Must name a display unit of `unit` (FMI 2.0 2.2.7: only with a unit).
     pub display_unit: Option<String>,
+    /// min
     pub min: Option<f64>,
+    /// max
     pub max: Option<f64>,
+    /// nominal
     pub nominal: Option<f64>,
 }
 
 /// Attributes of an `<Integer>` element.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct IntegerAttrs {
+    /// start
     pub start: Option<i32>,
+    /// min
     pub min: Option<i32>,
+    /// max
     pub max: Option<i32>,
 }
 
 /// The base type of a variable with its type-specific attributes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
+    /// `<Real>`
     Real(RealAttrs),
+    /// `<Integer>`
     Integer(IntegerAttrs),
-    Boolean { start: Option<bool> },
+    /// `<Boolean>`
+    Boolean {
+        /// start
+        start: Option<bool>,
+    },
 }
 
 /// The three base types this crate supports (no String or Enumeration variables).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BaseType {
+    /// Real
     Real,
+    /// Integer
     Integer,
+    /// Boolean
     Boolean,
 }
 
@@ -127,8 +160,11 @@ impl fmt::Display for BaseType {
 /// A start value of any base type, for [`ScalarVariable::start`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Start {
+    /// A Real start value.
     Real(f64),
+    /// An Integer start value.
     Integer(i32),
+    /// A Boolean start value.
     Boolean(bool),
 }
 
@@ -154,13 +190,19 @@ impl From<bool> for Start {
 /// (meaning "depends on all knowns"), `Some(vec![])` renders `dependencies=""` (depends on none).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScalarVariable {
+    /// name
     pub name: String,
+    /// valueReference
     pub value_reference: u32,
+    /// description
     pub description: Option<String>,
+    /// causality
     pub causality: Causality,
+    /// variability
     pub variability: Variability,
     /// `None`: the spec's default for the causality/variability pair (see [`Self::effective_initial`]).
     pub initial: Option<Initial>,
+    /// The base type and its attributes.
     pub kind: Kind,
     /// For `ModelStructure/Outputs`: the inputs this output depends on directly.
     pub output_dependencies: Option<Vec<String>>,
@@ -219,19 +261,23 @@ impl ScalarVariable {
         )
     }
 
+    /// With a description.
     pub fn describe(mut self, text: impl Into<String>) -> Self {
         self.description = Some(text.into());
         self
     }
 
+    /// With this causality.
     pub fn causality(mut self, c: Causality) -> Self {
         self.causality = c;
         self
     }
+    /// With this variability.
     pub fn variability(mut self, v: Variability) -> Self {
         self.variability = v;
         self
     }
+    /// With this initial.
     pub fn initial(mut self, i: Initial) -> Self {
         self.initial = Some(i);
         self
@@ -341,6 +387,7 @@ impl ScalarVariable {
         }
     }
 
+    /// Real, Integer or Boolean.
     pub fn base_type(&self) -> BaseType {
         match self.kind {
             Kind::Real(_) => BaseType::Real,
@@ -349,6 +396,7 @@ impl ScalarVariable {
         }
     }
 
+    /// The start value, if any.
     pub fn start_value(&self) -> Option<Start> {
         match &self.kind {
             Kind::Real(a) => a.start.map(Start::Real),

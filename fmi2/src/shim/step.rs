@@ -21,9 +21,11 @@ pub unsafe fn do_step<M: Model>(
                 "communicationStepSize {h} must be finite and > 0"
             )));
         }
-        // The master's time must be ours up to rounding of its own accumulation (written so
-        // that a NaN time on either side is a mismatch).
-        if !t.is_finite() || !((t - s.clock.time).abs() <= TIME_TOL * s.clock.time.abs().max(1.0)) {
+        // The master's time must be ours up to rounding of its own accumulation (a NaN time
+        // on either side compares false, so it is a mismatch).
+        let tol = TIME_TOL * s.clock.time.abs().max(1.0);
+        let on_time = (t - s.clock.time).abs() <= tol;
+        if !t.is_finite() || !on_time {
             return Err(bad(format!(
                 "currentCommunicationPoint {t} is not the FMU's time {}",
                 s.clock.time

@@ -18,21 +18,21 @@ pub fn stepped(s: fmi2Status) -> bool {
 /// Small deterministic generator (xorshift64*), so failures reproduce.
 pub struct Rng(pub u64);
 impl Rng {
-    pub fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
     }
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.next_u64() % n.max(1) as u64) as usize
     }
     pub fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
     /// +-10^e with e uniform in [lo, hi].
     pub fn magnitude(&mut self, lo: f64, hi: f64) -> f64 {
-        let s = if self.next() & 1 == 0 { 1.0 } else { -1.0 };
+        let s = if self.next_u64() & 1 == 0 { 1.0 } else { -1.0 };
         s * 10f64.powf(lo + (hi - lo) * self.unit())
     }
 }
@@ -396,7 +396,7 @@ pub fn damaged_state_bytes(t: &Target, random_edits: usize) -> (usize, usize) {
         let mut b = bytes.clone();
         for _ in 0..1 + rng.below(4) {
             let k = rng.below(b.len() - 8);
-            b[k] = rng.next() as u8;
+            b[k] = rng.next_u64() as u8;
         }
         if rng.below(3) == 0 {
             let cut = rng.below(b.len() - 8);

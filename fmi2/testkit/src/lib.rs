@@ -11,6 +11,10 @@
 //!
 //! Calls are raw, so that NULL pointers, wrong call orders and damaged bytes can be tried.
 
+// FMU state and component pointers are looked up by the layer in its own registries before any
+// use, so passing any value is safe: the methods taking them need not be `unsafe`.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
 pub mod alloc;
 pub mod api;
 pub mod checks;

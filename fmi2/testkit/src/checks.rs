@@ -10,7 +10,8 @@ use fmi2_export::sys::*;
 pub const H: f64 = 1e-3;
 
 /// The step was done: fmi2OK, or fmi2Warning (the FMUs warn once when the state leaves the
-/// model's region or h exceeds h_max, issue 9; the values are as with fmi2OK).
+/// model's region or h exceeds h_max, see the validity_warnings tests; the values are as with
+/// fmi2OK).
 pub fn stepped(s: fmi2Status) -> bool {
     s == OK || s == WARNING
 }

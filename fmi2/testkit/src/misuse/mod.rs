@@ -7,7 +7,7 @@ mod call;
 mod null;
 
 pub use call::call;
-pub use null::call_null;
+pub use null::{call_null, call_on, dead_components};
 
 use crate::api::{status_name, DISCARD, ERROR, OK};
 use crate::inst::Inst;
@@ -374,14 +374,45 @@ pub fn run_all(t: &Target) -> (usize, Vec<String>) {
                 ));
             }
         }
-        ran += 1;
-        if let Some(s) = call_null(t, &func) {
-            if s != ERROR {
-                failures.push(format!("{func}(NULL): returned {}", status_name(s)));
+        // NULL, freed and foreign components: fmi2Error, and nothing happens to anything.
+        let mut foreign = [0u64; 64];
+        let (dead, live) = dead_components(t, &mut foreign);
+        for (what, c) in dead {
+            ran += 1;
+            if let Some(s) = call_on(t, &func, c) {
+                if s != ERROR {
+                    failures.push(format!(
+                        "{func}({what} component): returned {}",
+                        status_name(s)
+                    ));
+                }
             }
         }
+        if foreign.iter().any(|&w| w != 0) {
+            failures.push(format!(
+                "{func}: wrote into foreign memory passed as the component"
+            ));
+        }
+        if let Some(i) = live.iter().find(|i| !i.messages().is_empty()) {
+            failures.push(format!(
+                "{func} on a freed component reached a live instance: {:?}",
+                i.messages()
+            ));
+        }
     }
-    call_null(t, "fmi2FreeInstance");
+    // fmi2FreeInstance on each (a second free for the freed one) returns without effect.
+    let mut foreign = [0u64; 64];
+    let (dead, live) = dead_components(t, &mut foreign);
+    for (_, c) in dead {
+        call_on(t, "fmi2FreeInstance", c);
+    }
+    for i in &live {
+        assert_eq!(
+            i.setup(0.0, None),
+            OK,
+            "a second free freed a live instance"
+        );
+    }
     for case in cases() {
         match run(t, &case) {
             Err(Skip(why)) => skipped.push(format!("{}: {why}", case.name)),

@@ -1,6 +1,8 @@
-//! Every function called with a NULL component.
+//! Every function called with a component that is not a live instance of this FMU: NULL, a
+//! freed one, a pointer to other memory.
 
 use super::H;
+use crate::inst::Inst;
 use crate::target::Target;
 use fmi2_export::sys::*;
 use std::ffi::c_char;
@@ -8,8 +10,33 @@ use std::ptr;
 
 /// Calls `func` with a NULL component (fmi2FreeInstance too); must not crash.
 pub fn call_null(t: &Target, func: &str) -> Option<fmi2Status> {
+    call_on(t, func, ptr::null_mut())
+}
+
+/// The components a host must not use, but may pass by mistake: NULL, one of this FMU freed
+/// before new instances were made (which may reuse its memory; they are returned, with their
+/// messages cleared, so that the caller can check that nothing reached them), and a pointer to
+/// memory the FMU never handed out (`foreign` must stay alive while it is used).
+pub fn dead_components(
+    t: &Target,
+    foreign: &mut [u64; 64],
+) -> (Vec<(&'static str, fmi2Component)>, Vec<Inst>) {
+    let freed = t.instance("freed").c; // the temporary is dropped here: fmi2FreeInstance
+    let live: Vec<Inst> = (0..3).map(|_| t.instance("live")).collect();
+    for i in &live {
+        i.clear();
+    }
+    let dead = vec![
+        ("NULL", ptr::null_mut()),
+        ("freed", freed),
+        ("foreign", foreign.as_mut_ptr().cast()),
+    ];
+    (dead, live)
+}
+
+/// Calls `func` on `c` with otherwise valid arguments; fmi2FreeInstance gives None.
+pub fn call_on(t: &Target, func: &str, c: fmi2Component) -> Option<fmi2Status> {
     let api = &t.api;
-    let c: fmi2Component = ptr::null_mut();
     let mut v = [0.0f64; 1];
     let mut i = [0i32; 1];
     let vr = [0u32];
@@ -19,7 +46,7 @@ pub fn call_null(t: &Target, func: &str) -> Option<fmi2Status> {
     let mut s: fmi2String = ptr::null();
     let mut ss = [ptr::null::<c_char>(); 1];
     let o = [1i32];
-    // SAFETY: every array argument is valid; the component is NULL (the layer checks it first).
+    // SAFETY: every array argument is valid; the layer looks the component up before using it.
     unsafe {
         Some(match func {
             "fmi2FreeInstance" => {

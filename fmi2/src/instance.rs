@@ -295,10 +295,16 @@ impl<M: Model> Instance<M> {
     pub fn free(c: sys::fmi2Component) {
         let removed = {
             let mut live = live_mut();
-            match live.get(&(c as usize)) {
+            let removed = match live.get(&(c as usize)) {
                 Some(i) if (**i).is::<Instance<M>>() => live.remove(&(c as usize)),
                 _ => None,
+            };
+            if live.is_empty() {
+                // An emptied BTreeMap keeps its root node; a new one holds no memory, so that
+                // nothing of the FMU's stays allocated when the host unloads it (valgrind).
+                *live = BTreeMap::new();
             }
+            removed
         };
         drop(removed); // outside the registry's lock: the model's drop may take time
     }

@@ -1,5 +1,5 @@
 """Runs tests/reliability/MISUSE.md on a packaged FMU through ctypes (the Python twin of
-fmu-controller/tests/reliability_common/matrix.rs). Meant to run in a subprocess, so that a crash
+fmi2/testkit/src/misuse/). Meant to run in a subprocess, so that a crash
 is seen by the caller (tests/test_reliability_misuse.py) instead of killing it:
 
     python misuse.py FMU OTHER_FMU WORKDIR GROUP

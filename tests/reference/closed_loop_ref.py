@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reference for the paper's closed loop (59) + observer (31)/(19) + controller (34).
 
-Written from the paper (and NOTES.md) directly, sharing no code with the Rust runtime:
+Written from the paper (and docs/readings.md) directly, sharing no code with the Rust runtime:
 
 * Sampling as a co-simulation master: at t_k = k h read y_k = x2(t_k), z = y_k,
   u_k = -(h1(z) K1 + h2(z) K2) x_hat(t_k); then over [t_k, t_k + h] hold u_k and y_k.

@@ -45,7 +45,7 @@ fn main() {
     }
 
     // The commit time of the sources: the fixed generationDateAndTime of exported FMUs when
-    // SOURCE_DATE_EPOCH is not set (src/export.rs).
+    // SOURCE_DATE_EPOCH is not set (src/package/fmu.rs).
     if let Ok(o) = Command::new("git")
         .args(["log", "-1", "--format=%ct"])
         .current_dir(&root)

@@ -1,26 +1,8 @@
-//! tsfmu: design a sliding-mode-observer-based fuzzy controller for a TS model and export it as
-//! FMI 2.0 co-simulation FMUs.
+//! The `tsfmu` command line: clap parses, [`tsfmu::commands`] does the work.
 
-mod atomic;
-mod binaries;
-mod design_cmd;
-mod export;
-mod fig1;
-mod fmu_archive;
-mod simulate;
-mod ssp;
-
-use anyhow::Result;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// The FMU binaries, built and embedded by build.rs.
-#[allow(dead_code)]
-mod fmu_binaries {
-    pub const CONTROLLER: &[u8] = include_bytes!(env!("TSFMU_CONTROLLER_SO"));
-    pub const PLANT: &[u8] = include_bytes!(env!("TSFMU_PLANT_SO"));
-}
+use tsfmu::commands::{design, export, fig1, simulate};
 
 #[derive(Parser)]
 #[command(name = "tsfmu", version, about)]
@@ -32,7 +14,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Design the observer and controller for a TS model (default: the paper's example).
-    Design(design_cmd::DesignArgs),
+    Design(design::DesignArgs),
     /// Co-simulate a controller FMU with a plant FMU with the built-in master (CSV, PNG).
     Simulate(simulate::SimulateArgs),
     /// The whole job on the paper example: design, export both FMUs, co-simulate, Fig. 1 PNG.
@@ -43,10 +25,10 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<()> = match cli.command {
-        Command::Design(args) => design_cmd::run(&args),
+    let result = match cli.command {
+        Command::Design(args) => design::run(&args),
         Command::Export(args) => export::run(&args),
-        Command::Simulate(args) => simulate::run_cli(&args),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Fig1(args) => fig1::run(&args),
     };
     match result {
@@ -54,25 +36,6 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("tsfmu: error: {e:#}");
             ExitCode::FAILURE
-        }
-    }
-}
-
-/// Read a model file, or the embedded paper example when none is given.
-pub fn load_model(path: Option<&PathBuf>) -> Result<ts_model::TsModel> {
-    match path {
-        None => Ok(ts_model::TsModel::paper()),
-        Some(p) => {
-            // Regular files only, non-blocking, capped: a FIFO must not make tsfmu wait.
-            let text = ts_model::regular_file::read_regular_to_string(
-                p,
-                ts_model::regular_file::MAX_FILE_BYTES,
-            )
-            .map_err(|e| anyhow::anyhow!("cannot read model file {}: {e}", p.display()))?;
-            Ok(ts_model::file::parse_model(
-                &text,
-                &p.display().to_string(),
-            )?)
         }
     }
 }

@@ -1,6 +1,6 @@
 """Co-simulation of the exported controller and plant FMUs with fmpy's FMU2Slave.
 
-`run` replicates the built-in master of src/simulate/master.rs call for call (keep them in sync):
+`run` replicates the built-in master of src/cosim/master.rs call for call (keep them in sync):
 communication grid t_k = k h (k = 0..N, N = ceil(stop / h) with a 1e-9 tolerance, t_N = stop),
 start: both initialised (plant first), then the exchange y -> controller, u -> plant and row 0;
 Gauss-Seidel step k: plant.doStep(t_k, h_k) with u(t_k); y(t_{k+1}) -> controller;

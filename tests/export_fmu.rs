@@ -93,7 +93,7 @@ struct Run {
     ctrl_step_time: Duration,
 }
 
-/// The loop as the built-in master runs it (src/simulate/master.rs): exchange, record, then
+/// The loop as the built-in master runs it (src/cosim/master.rs): exchange, record, then
 /// Jacobi (both step with the values of t_k) or Gauss-Seidel (plant, exchange y, controller).
 fn co_simulate(dir: &Path, nx: usize, ny: usize, nu: usize, t_end: f64, jacobi: bool) -> Run {
     let mut plant = Slave::load(&dir.join("plant.fmu"), "plant");

@@ -6,12 +6,7 @@
 //!
 //! The fixture is generated under target/simulate-fixture and built once by a nested cargo.
 
-#[allow(dead_code)]
-#[path = "../src/atomic.rs"]
-mod atomic;
-#[allow(dead_code, unused_imports)]
-#[path = "../src/simulate/mod.rs"]
-mod simulate;
+use tsfmu::cosim as simulate;
 
 use simulate::{simulate, Coupling, SimOptions, Source};
 use std::io::Write;
@@ -233,7 +228,7 @@ fn h_k(h: f64, k: usize) -> f64 {
     (k + 1) as f64 * h - k as f64 * h
 }
 
-/// The loop of the fixture by hand, in the documented order (see src/simulate/master.rs).
+/// The loop of the fixture by hand, in the documented order (see src/cosim/master.rs).
 fn by_hand(
     coupling: Coupling,
     h: f64,
@@ -383,11 +378,11 @@ fn a_warning_status_is_printed_and_the_run_goes_on() {
         "{err}"
     );
     assert_eq!(
-        simulate::fmu::warning_lines("X", &["WARN: a\nb".into(), "ERROR: c".into()]),
+        simulate::slave::warning_lines("X", &["WARN: a\nb".into(), "ERROR: c".into()]),
         ["tsfmu: warning: X: a", "tsfmu: warning: X: b"]
     );
     assert_eq!(
-        simulate::fmu::warning_lines("X", &[]),
+        simulate::slave::warning_lines("X", &[]),
         ["tsfmu: warning: X: returned fmi2Warning (it logged no message)"]
     );
 }

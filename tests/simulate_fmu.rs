@@ -2,12 +2,7 @@
 //! no co-simulation, missing coupling variable, bad start value, missing binary), on small
 //! hand-written archives that have a modelDescription.xml but no (or a bogus) binary.
 
-#[allow(dead_code)]
-#[path = "../src/atomic.rs"]
-mod atomic;
-#[allow(dead_code, unused_imports)]
-#[path = "../src/simulate/mod.rs"]
-mod simulate;
+use tsfmu::cosim as simulate;
 
 use simulate::{simulate, SimOptions};
 use std::io::Write;

@@ -1,12 +1,7 @@
 //! The coupling logic of the master with two in-memory slaves whose closed loop is computed here
 //! by hand: a discrete integrator plant and a latch-and-gain controller.
 
-#[allow(dead_code)]
-#[path = "../src/atomic.rs"]
-mod atomic;
-#[allow(dead_code, unused_imports)]
-#[path = "../src/simulate/mod.rs"]
-mod simulate;
+use tsfmu::cosim as simulate;
 
 use anyhow::{bail, Result};
 use simulate::master::{grid, run, Slave, Variables};

@@ -1,11 +1,6 @@
 //! The CSV and PNG writers of the simulate module, on synthetic trajectories.
 
-#[allow(dead_code)]
-#[path = "../src/atomic.rs"]
-mod atomic;
-#[allow(dead_code, unused_imports)]
-#[path = "../src/simulate/mod.rs"]
-mod simulate;
+use tsfmu::cosim as simulate;
 
 use simulate::csv::{to_csv, write_csv};
 use simulate::plot::{self, Run};

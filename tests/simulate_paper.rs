@@ -4,12 +4,7 @@
 //! With Jacobi coupling the master does what ts-model's monolithic closed loop does (u_k and y_k
 //! held over [t_k, t_k + h]), so the two must agree to round-off; Gauss-Seidel must still converge.
 
-#[allow(dead_code)]
-#[path = "../src/atomic.rs"]
-mod atomic;
-#[allow(dead_code, unused_imports)]
-#[path = "../src/simulate/mod.rs"]
-mod simulate;
+use tsfmu::cosim as simulate;
 
 use simulate::{simulate, Coupling, SimOptions, Source, Trajectory};
 use std::path::{Path, PathBuf};
@@ -71,8 +66,8 @@ fn jacobi_vs(
             worst = worst.max((x[i][k] - mono.x_at(k)[i]).abs());
             worst = worst.max((xh[i][k] - mono.x_hat_at(k)[i]).abs());
         }
-        for j in 0..nu {
-            worst = worst.max((u[j][k] - mono.u_at(k)[j]).abs());
+        for (j, uj) in u.iter().enumerate() {
+            worst = worst.max((uj[k] - mono.u_at(k)[j]).abs());
         }
     }
     worst
@@ -204,7 +199,7 @@ fn gauss_seidel_run_of_fig1_starts_where_the_paper_says_and_converges() {
 #[derive(clap::Parser)]
 struct Cli {
     #[command(flatten)]
-    args: simulate::SimulateArgs,
+    args: tsfmu::commands::simulate::SimulateArgs,
 }
 
 #[test]
@@ -235,7 +230,7 @@ fn the_simulate_command_writes_csv_and_png() {
     .unwrap();
     assert_eq!(cli.args.coupling, Coupling::Jacobi);
     assert_eq!(cli.args.set_controller, [("alpha".to_string(), 18.0)]);
-    simulate::run_cli(&cli.args).unwrap();
+    tsfmu::commands::simulate::run(&cli.args).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 502);
     assert_eq!(text.lines().nth(1).unwrap(), "0.0,1.0,0.25,0.0,0.0,0.0");

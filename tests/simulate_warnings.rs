@@ -39,7 +39,7 @@ fn simulate(fmus: &(PathBuf, PathBuf), extra: &[&str]) -> Vec<String> {
         fmus.1.as_os_str(),
         "--quiet".as_ref(),
     ];
-    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     let out = tsfmu(&args);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{err}");

@@ -1,4 +1,4 @@
-"""`tsfmu simulate` (the Rust master, src/simulate/master.rs) and the fmpy FMU2Slave master of
+"""`tsfmu simulate` (the Rust master, src/cosim/master.rs) and the fmpy FMU2Slave master of
 tests/cosim.py make the same calls in the same order on the same binaries, so their trajectories
 must agree to round-off (asserted: 1e-12 relative; in practice they are bit-identical)."""
 import numpy as np

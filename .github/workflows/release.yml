@@ -5,7 +5,7 @@
 # has only x86_64-unknown-linux-gnu (no Rust standard library of another target can be installed
 # there), so only the linux64 job has been run as such (build.rs + scripts/test.sh).
 #
-# What `tsfmu export --binaries` checks before packing (src/binaries.rs): ELF (linux32/64) class,
+# What `tsfmu export --binaries` checks before packing (src/package/binaries.rs): ELF (linux32/64) class,
 # machine and exactly the 34 FMI 2.0 exports; PE (win32/64) machine, DLL flag and exactly the 34
 # names of the export directory; Mach-O (darwin64) 64-bit MH_DYLIB (thin or universal) only: the
 # exports are checked in the darwin job below with `nm -gU`.

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, Plant};
-use tsfmu_bench::fmu::{ControllerFmu, PlantFmu};
+use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
 use tsfmu_bench::replay::{self, Fig1};
 
 fn fmus() -> Option<PathBuf> {

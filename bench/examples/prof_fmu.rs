@@ -1,5 +1,5 @@
 //! Profiling target: replays Fig. 1 through the controller FMU (perf record).
-use tsfmu_bench::fmu::ControllerFmu;
+use tsfmu_bench::fmu_replay::ControllerFmu;
 use tsfmu_bench::replay::Fig1;
 
 fn main() {

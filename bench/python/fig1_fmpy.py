@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The Fig. 1 co-simulation of the two tsfmu FMUs with fmpy as the master, in the order of the
-built-in master (src/simulate/master.rs, Gauss-Seidel): plant.doStep, y -> controller,
+built-in master (src/cosim/master.rs, Gauss-Seidel): plant.doStep, y -> controller,
 controller.doStep, u -> plant, then every Real output of both is read and stored.
 
 Prints one JSON line: wall_s (fastest of --reps loops, instantiation excluded), fmi_s (time

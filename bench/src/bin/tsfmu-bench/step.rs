@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, Plant};
-use tsfmu_bench::fmu::{ControllerFmu, PlantFmu};
+use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::{adaptive_secs, summary, Summary};
 

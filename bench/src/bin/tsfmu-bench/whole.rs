@@ -11,7 +11,9 @@ use std::time::Instant;
 use ts_model::runtime::closed_loop::{simulate, SimOptions};
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, Plant};
-use tsfmu_bench::fmu::Fmu;
+use tsfmu::cosim::slave::FmuSlave;
+use tsfmu::cosim::Slave;
+use tsfmu_bench::fmu_replay;
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::{adaptive_secs, min_secs, summary};
 
@@ -27,21 +29,23 @@ pub struct Args {
     pub tsfmu: PathBuf,
 }
 
-/// The built-in master's Gauss-Seidel loop (src/simulate/master.rs) over the fmi crate, with
+/// The built-in master's Gauss-Seidel loop (src/cosim/master.rs) over the fmi crate, with
 /// every Real output of both FMUs recorded per step. Returns the final plant state x.
-fn fmu_master(ctrl: &mut Fmu, plant: &mut Fmu, steps: usize, h: f64) -> Result<Vec<f64>> {
-    let (py, cy) = (plant.vr("y[1]")?, ctrl.vr("y[1]")?);
-    let (cu, pu) = (ctrl.vr("u[1]")?, plant.vr("u[1]")?);
-    let (po, co) = (plant.outputs.clone(), ctrl.outputs.clone());
+fn fmu_master(ctrl: &mut FmuSlave, plant: &mut FmuSlave, steps: usize, h: f64) -> Result<Vec<f64>> {
+    let vr = |f: &FmuSlave, name: &str| f.value_reference(name);
+    let (py, cy) = (vr(plant, "y[1]")?, vr(ctrl, "y[1]")?);
+    let (cu, pu) = (vr(ctrl, "u[1]")?, vr(plant, "u[1]")?);
+    let outputs = |f: &FmuSlave| f.variables().outputs.iter().map(|(_, v)| *v).collect();
+    let (po, co): (Vec<u32>, Vec<u32>) = (outputs(plant), outputs(ctrl));
     let row = po.len() + co.len();
     let mut rows = vec![0.0; (steps + 1) * row];
     let (mut y, mut u) = ([0.0], [0.0]);
     let t_end = steps as f64 * h;
     plant.reset()?;
     ctrl.reset()?;
-    plant.init(t_end)?;
-    ctrl.init(t_end)?;
-    let mut exchange = |plant: &mut Fmu, ctrl: &mut Fmu, k: usize| -> Result<()> {
+    fmu_replay::init(plant, t_end)?;
+    fmu_replay::init(ctrl, t_end)?;
+    let mut exchange = |plant: &mut FmuSlave, ctrl: &mut FmuSlave, k: usize| -> Result<()> {
         let r = &mut rows[k * row..(k + 1) * row];
         plant.get_real(&po, &mut r[..po.len()])?;
         ctrl.get_real(&co, &mut r[po.len()..])
@@ -63,7 +67,7 @@ fn fmu_master(ctrl: &mut Fmu, plant: &mut Fmu, steps: usize, h: f64) -> Result<V
         exchange(plant, ctrl, k + 1)?;
     }
     let xs = (1..=2)
-        .map(|i| plant.vr(&format!("x[{i}]")))
+        .map(|i| plant.value_reference(&format!("x[{i}]")))
         .collect::<Result<Vec<_>>>()?;
     let mut x = vec![0.0; xs.len()];
     plant.get_real(&xs, &mut x)?;
@@ -98,8 +102,8 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let model = &fig.model;
     let opts = SimOptions::default();
     let steps = fig.steps();
-    let mut ctrl = Fmu::open(&a.fmus.join("controller.fmu"))?;
-    let mut plant = Fmu::open(&a.fmus.join("plant.fmu"))?;
+    let mut ctrl = fmu_replay::open(&a.fmus.join("controller.fmu"))?;
+    let mut plant = fmu_replay::open(&a.fmus.join("plant.fmu"))?;
     let mut p = Plant::new(model)?;
     let mut oc = fig.runtime(Injection::Implicit, DEFAULT_DT, DEFAULT_EPS);
     let mut v: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();

@@ -1,10 +1,10 @@
 //! The .fmu archive: a ZIP with `/`-separated entry names, written deterministically (sorted
 //! entries, fixed timestamps and permissions) so that the same inputs give byte-identical files.
 
+use ::zip::write::SimpleFileOptions;
+use ::zip::{CompressionMethod, DateTime, ZipWriter};
 use anyhow::{bail, Result};
 use std::io::{Cursor, Write};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, DateTime, ZipWriter};
 
 /// One file of the archive.
 pub struct Entry {

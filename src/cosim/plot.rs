@@ -2,7 +2,7 @@
 //! phase (first [`ZOOM`] s) on the right, the plant states x_i solid and the estimates x_hat_i dashed.
 
 use super::trajectory::{Signal, Trajectory};
-use crate::atomic;
+use crate::package::atomic;
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -340,13 +340,11 @@ fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
 }
 
 /// Writes the figure of one run to `path`, whole or not at all.
-#[allow(dead_code)] // the commands stage their outputs as a set (atomic::FileSet)
 pub fn write_png(path: &Path, title: &str, traj: &Trajectory) -> Result<()> {
     atomic::write(path, &render_png(title, &[Run { label: "", traj }])?)
 }
 
 /// Writes two runs one above the other (e.g. published vs designed gains, for `tsfmu fig1`).
-#[allow(dead_code)] // the commands stage their outputs as a set (atomic::FileSet)
 pub fn write_comparison_png(path: &Path, title: &str, a: Run, b: Run) -> Result<()> {
     atomic::write(path, &render_png(title, &[a, b])?)
 }

@@ -1,6 +1,6 @@
 //! `tsfmu simulate`: co-simulate a controller and a plant FMU, write CSV and/or PNG.
 
-use super::{csv, parse_override, plot, simulate, Coupling, SimOptions};
+use crate::cosim::{csv, parse_override, plot, simulate, Coupling, SimOptions};
 use anyhow::Result;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -72,7 +72,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     };
     // The outputs are checked before the run and written as a set after it.
     for p in args.csv.iter().chain(args.png.iter()) {
-        crate::atomic::check_output(p)?;
+        crate::package::atomic::check_output(p)?;
     }
     if let (Some(a), Some(b)) = (&args.csv, &args.png) {
         if a == b {
@@ -81,7 +81,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     }
     let traj = simulate(controller, plant, &opts)?;
     let wall = started.elapsed().as_secs_f64();
-    let mut outputs = crate::atomic::FileSet::new();
+    let mut outputs = crate::package::atomic::FileSet::new();
     if let Some(p) = &args.csv {
         outputs.stage(p, csv::to_csv(&traj)?.as_bytes())?;
     }
@@ -94,7 +94,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     }
     outputs.commit()?;
     let last = traj.len() - 1;
-    let fmt = |v: Vec<(usize, &super::Signal)>| {
+    let fmt = |v: Vec<(usize, &crate::cosim::Signal)>| {
         v.iter()
             .map(|(_, s)| format!("{:.6}", s.values[last]))
             .collect::<Vec<_>>()

@@ -38,13 +38,11 @@ impl Trajectory {
         self.t.len()
     }
 
-    #[allow(dead_code)] // the tests that include this module use it
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
 
     /// The values of output `name` of `source`, if it was recorded.
-    #[allow(dead_code)] // the tests that include this module use it
     pub fn get(&self, source: Source, name: &str) -> Option<&[f64]> {
         self.signals
             .iter()

@@ -2,7 +2,7 @@
 //! every number printed so that it parses back to the same f64.
 
 use super::trajectory::{Signal, Trajectory};
-use crate::atomic;
+use crate::package::atomic;
 use anyhow::{bail, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -42,7 +42,6 @@ pub fn to_csv(traj: &Trajectory) -> Result<String> {
 }
 
 /// Writes `traj` to `path` as CSV, whole or not at all.
-#[allow(dead_code)] // the commands stage their outputs as a set (atomic::FileSet)
 pub fn write_csv(path: &Path, traj: &Trajectory) -> Result<()> {
     atomic::write(path, to_csv(traj)?.as_bytes())
 }

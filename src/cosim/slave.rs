@@ -70,8 +70,13 @@ impl Fmu {
         resolve_start_values(&self.label, all, values).map(|_| ())
     }
 
-    /// Loads the FMU's binary and calls fmi2Instantiate (co-simulation).
+    /// Loads the FMU's binary and calls fmi2Instantiate (co-simulation) with logging on.
     pub fn instantiate(self) -> Result<FmuSlave> {
+        self.instantiate_logging(true)
+    }
+
+    /// [`Fmu::instantiate`] with the given loggingOn (the benchmarks measure with it off).
+    pub fn instantiate_logging(self, logging_on: bool) -> Result<FmuSlave> {
         fmu_log::install();
         static COUNT: AtomicUsize = AtomicUsize::new(0);
         let instance_name = format!("{}-{}", self.role, COUNT.fetch_add(1, Ordering::Relaxed));
@@ -79,7 +84,7 @@ impl Fmu {
             .import
             // loggingOn: the FMUs log only enabled categories (FMI 2.0, 2.1.5); the master reports
             // what they say with their warnings and errors.
-            .instantiate_cs(&instance_name, false, true)
+            .instantiate_cs(&instance_name, false, logging_on)
             .map_err(|e| {
                 let logged = said(&fmu_log::take(&instance_name));
                 match e {
@@ -120,6 +125,30 @@ pub struct FmuSlave {
 }
 
 impl FmuSlave {
+    /// The value reference of variable `name` (any causality).
+    pub fn value_reference(&self, name: &str) -> Result<u32> {
+        self.import
+            .model_description()
+            .model_variables
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+            .map(|v| v.value_reference)
+            .ok_or_else(|| anyhow!("{}: no variable `{name}`", self.label))
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
+        let r = Common::set_integer(&mut self.instance, vrs, values);
+        check(r, &self.instance_name, &self.label).context("fmi2SetInteger")
+    }
+
+    /// fmi2Reset: back to the state after fmi2Instantiate (start values may be set again).
+    pub fn reset(&mut self) -> Result<()> {
+        let r = Common::reset(&mut self.instance);
+        check(r, &self.instance_name, &self.label).context("fmi2Reset")
+    }
+
     /// Sets start values before initialisation; each name must be a settable Real variable.
     pub fn set_start_values(&mut self, values: &[(String, f64)]) -> Result<()> {
         let all = &self.import.model_description().model_variables.variables;

@@ -23,10 +23,13 @@ const PLATFORMS: [(&str, &str); 4] = [
     ("linux32", "so"),
 ];
 
-/// The binaries found in `dir` for `identifiers`: identifier -> [(archive entry name, bytes)].
-/// Every file in `dir` must be one of them; anything else is an error naming it.
-pub fn load(dir: &Path, identifiers: &[&str]) -> Result<BTreeMap<String, Vec<(String, Vec<u8>)>>> {
-    let mut found: BTreeMap<String, Vec<(String, Vec<u8>)>> = BTreeMap::new();
+/// Prebuilt binaries by model identifier: [(archive entry name, bytes)].
+pub type Binaries = BTreeMap<String, Vec<(String, Vec<u8>)>>;
+
+/// The binaries found in `dir` for `identifiers`. Every file in `dir` must be one of them;
+/// anything else is an error naming it.
+pub fn load(dir: &Path, identifiers: &[&str]) -> Result<Binaries> {
+    let mut found = Binaries::new();
     let entries = std::fs::read_dir(dir)
         .with_context(|| format!("--binaries {}: cannot read the folder", dir.display()))?;
     let mut subdirs: Vec<_> = entries.collect::<std::io::Result<Vec<_>>>()?;
@@ -371,7 +374,7 @@ mod tests {
     use super::*;
 
     fn own_so() -> Vec<u8> {
-        crate::fmu_binaries::PLANT.to_vec()
+        crate::package::registry::PLANT.to_vec()
     }
 
     #[test]

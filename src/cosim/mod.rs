@@ -1,19 +1,18 @@
 //! The built-in co-simulation master: loads the controller and plant FMUs, couples them at a fixed
 //! communication step, records the closed loop, and writes it as CSV and PNG.
 //!
-//! The coupling (order of calls, communication grid) is documented in [`master`].
+//! The coupling (order of calls, communication grid) is documented in [`master`]; the command is
+//! [`crate::commands::simulate`].
 
-pub mod cli;
 pub mod csv;
-pub mod fmu;
 mod fmu_log;
 pub mod master;
 pub mod plot;
 mod progress;
+pub mod slave;
 pub mod symbols;
 pub mod trajectory;
 
-pub use cli::{run as run_cli, SimulateArgs};
 pub use master::Slave;
 pub use trajectory::{Signal, Source, Trajectory};
 
@@ -94,8 +93,8 @@ pub fn parse_override(s: &str) -> Result<(String, f64), String> {
 pub fn simulate(controller: &Path, plant: &Path, opts: &SimOptions) -> Result<Trajectory> {
     // Everything that can be checked without loading a binary is checked first.
     master::grid(opts.step, opts.stop)?;
-    let plant = fmu::Fmu::open("plant", plant)?;
-    let controller = fmu::Fmu::open("controller", controller)?;
+    let plant = slave::Fmu::open("plant", plant)?;
+    let controller = slave::Fmu::open("controller", controller)?;
     master::check_links(
         (plant.label(), plant.variables()),
         (controller.label(), controller.variables()),

@@ -1,6 +1,7 @@
 //! `tsfmu design [MODEL.toml] [--out design.json] [--verify-gains]`.
 
-use crate::{atomic, load_model};
+use super::load_model;
+use crate::package::atomic;
 use anyhow::{bail, Result};
 use std::path::PathBuf;
 use ts_design::{Block22, BoundsChoice, DesignOptions, Reading};

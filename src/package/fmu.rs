@@ -1,155 +1,22 @@
-//! `tsfmu export [MODEL.toml] [--design design.json] --out DIR`: the controller and plant FMUs.
-//!
-//! Each .fmu holds modelDescription.xml (rendered from the same `describe` table the binary
-//! builds at fmi2Instantiate), `binaries/<platform>/<modelIdentifier>.so` (embedded by build.rs),
-//! `resources/` (model.toml, and design.json for the controller) and `documentation/index.html`.
-//! The archives are deterministic, so the same inputs give byte-identical files.
+//! The .fmu archive of each FMU kind: modelDescription.xml (rendered from the same `describe`
+//! table the binary builds at fmi2Instantiate), `binaries/<platform>/<modelIdentifier>.so`
+//! (embedded by build.rs), `resources/` (model.toml, and design.json for the controller) and
+//! `documentation/index.html`. The archives are deterministic, so the same inputs give
+//! byte-identical files.
 
-use crate::fmu_archive::{zip_bytes, Entry};
-use crate::{atomic, fmu_binaries, load_model};
+use super::zip::{zip_bytes, Entry};
 use anyhow::{bail, Context, Result};
-use controller_model::{published_design, ControllerData};
+use controller_model::ControllerData;
 use model_description::{format_f64, render, Kind, ModelInfo, ScalarVariable};
 use plant_model::PlantData;
-use std::path::{Path, PathBuf};
-use ts_model::TsModel;
-
-#[derive(clap::Args)]
-pub struct ExportArgs {
-    /// The TS model file (TOML); default: the paper's example (59)-(62).
-    pub model: Option<PathBuf>,
-    /// The design file (from `tsfmu design`) made for this model file. Default: the model's
-    /// published gains if it has them, else a design is run with the default options.
-    #[arg(long)]
-    pub design: Option<PathBuf>,
-    /// Folder to write controller.fmu, plant.fmu and closed_loop.ssp into (created if missing).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Prebuilt binaries of other platforms to pack next to the embedded linux64 one, laid out as
-    /// DIR/<FMI platform>/<modelIdentifier>.<ext> (win64/tsfmu_controller.dll,
-    /// darwin64/tsfmu_plant.dylib, ...); each is checked first (src/binaries.rs).
-    #[arg(long, value_name = "DIR")]
-    pub binaries: Option<PathBuf>,
-}
 
 /// FMI 2.0 platform folder of the embedded binaries (build.rs builds them for the host).
-fn platform() -> Result<&'static str> {
+pub fn platform() -> Result<&'static str> {
     if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
         Ok("linux64")
     } else {
         bail!("tsfmu export packages Linux x86-64 binaries only (FMI 2.0 platform linux64)")
     }
-}
-
-/// The design file bytes to ship and a sentence saying where the gains came from.
-fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, String, String)> {
-    if let Some(p) = design {
-        let bytes = ts_model::regular_file::read_regular(p, ts_model::regular_file::MAX_FILE_BYTES)
-            .with_context(|| format!("cannot read design file {}", p.display()))?;
-        let origin = p.display().to_string();
-        return Ok((bytes, format!("gains from {origin}"), origin));
-    }
-    if let Some(file) = published_design(model) {
-        let how = format!(
-            "gains: the published gains of model {} (no design run, not certified by tsfmu; \
-             `tsfmu design --use-published-gains` verifies them)",
-            model.name
-        );
-        return Ok((
-            controller_model::design_json(&file),
-            how,
-            "the published gains".into(),
-        ));
-    }
-    let d = ts_design::design(model, &ts_design::DesignOptions::default())
-        .with_context(|| format!("designing the controller for model {}", model.name))?;
-    if !d.passed() {
-        bail!(
-            "the design for model {} failed: {}",
-            model.name,
-            d.failures.join("; ")
-        );
-    }
-    let how = format!(
-        "gains: model {} has no published gains, designed now with the default options \
-         (lambda = {})",
-        model.name, d.lambda
-    );
-    Ok((
-        controller_model::design_json(&d.file),
-        how,
-        "the design run by export".into(),
-    ))
-}
-
-/// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one), and with
-/// both DIR/closed_loop.ssp.
-pub fn run(args: &ExportArgs) -> Result<()> {
-    let model = load_model(args.model.as_ref())?;
-    let model_origin = args
-        .model
-        .as_ref()
-        .map_or("the built-in paper example".to_string(), |p| {
-            p.display().to_string()
-        });
-    let (design_bytes, how, design_origin) = choose_design(&model, args.design.as_deref())?;
-    let ctrl =
-        ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
-    let mut extra = match &args.binaries {
-        Some(dir) => crate::binaries::load(
-            dir,
-            &[
-                controller_model::MODEL_IDENTIFIER,
-                plant_model::MODEL_IDENTIFIER,
-            ],
-        )?,
-        None => Default::default(),
-    };
-    let mut extra_of = |id: &str| extra.remove(id).unwrap_or_default();
-    let controller = package_controller(
-        &ctrl,
-        fmu_binaries::CONTROLLER,
-        extra_of(controller_model::MODEL_IDENTIFIER),
-    )?;
-    let plant_extra = extra_of(plant_model::MODEL_IDENTIFIER);
-    let plant = match model.plant {
-        Some(_) => {
-            let data = PlantData::from_text(&model.source, &model_origin)?;
-            Some(package_plant(&data, fmu_binaries::PLANT, plant_extra)?)
-        }
-        None if !plant_extra.is_empty() => bail!(
-            "--binaries holds plant binaries ({}), but model {} has no [plant] section",
-            plant_extra
-                .iter()
-                .map(|(n, _)| n.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            model.name
-        ),
-        None => None,
-    };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
-    println!("{how}");
-    // The FMUs and the SSP are one set: renamed into place only when all are written.
-    let mut set = atomic::FileSet::new();
-    let path = args.out.join("controller.fmu");
-    set.stage(&path, &controller)?;
-    println!("wrote {} ({} bytes)", path.display(), controller.len());
-    match plant {
-        Some(bytes) => {
-            let path = args.out.join("plant.fmu");
-            set.stage(&path, &bytes)?;
-            println!("wrote {} ({} bytes)", path.display(), bytes.len());
-            // Both FMUs wired as the built-in master couples them (src/ssp.rs).
-            let ssp = crate::ssp::closed_loop_ssp(&controller, &bytes, &[], &[])?;
-            let path = args.out.join("closed_loop.ssp");
-            set.stage(&path, &ssp)?;
-            println!("wrote {} ({} bytes)", path.display(), ssp.len());
-        }
-        None => println!("model {} has no [plant] section: no plant.fmu", model.name),
-    }
-    set.commit()
 }
 
 /// The controller .fmu bytes for validated model data and the controller binary.
@@ -163,7 +30,7 @@ pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
 }
 
 /// Like [`controller_fmu`], with binaries of other platforms (archive name, bytes).
-fn package_controller(
+pub fn package_controller(
     data: &ControllerData,
     binary: &[u8],
     extra: Vec<(String, Vec<u8>)>,
@@ -211,7 +78,7 @@ fn package_controller(
 }
 
 /// Like [`plant_fmu`], with binaries of other platforms (archive name, bytes).
-fn package_plant(
+pub fn package_plant(
     data: &PlantData,
     binary: &[u8],
     extra: Vec<(String, Vec<u8>)>,

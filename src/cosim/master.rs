@@ -1,5 +1,5 @@
 //! The fixed-step co-simulation master, generic over [`Slave`] so that the coupling can be tested
-//! with in-memory slaves and run on real FMUs ([`super::fmu::FmuSlave`]) with the same code.
+//! with in-memory slaves and run on real FMUs ([`super::slave::FmuSlave`]) with the same code.
 //!
 //! # Communication grid
 //! `t_k = k as f64 * h` for `k = 0..N`, `N = ceil(stop / h)` (a quotient within 1e-9 of an integer

@@ -3,16 +3,16 @@
 //!
 //! The SSD is derived from the FMUs' own modelDescription.xml, so it cannot disagree with them:
 //! - one component per FMU, with a connector for every Real input and output;
-//! - connections by name, as the built-in master links them (src/simulate/master.rs): every
+//! - connections by name, as the built-in master links them (src/cosim/master.rs): every
 //!   controller input `y[j]` from the plant output `y[j]`, every plant input `u[k]` from the
 //!   controller output `u[k]`;
 //! - one inline `ssv:ParameterSet` per component binding every parameter: its start value in the
 //!   FMU unless the caller gives another one;
 //! - `DefaultExperiment` from the controller's DefaultExperiment.
 //!
-//! Same inputs, same bytes ([`crate::fmu_archive::zip_bytes`], no timestamps in the XML).
+//! Same inputs, same bytes ([`super::zip::zip_bytes`], no timestamps in the XML).
 
-use crate::fmu_archive::{zip_bytes, Entry};
+use super::zip::{zip_bytes, Entry};
 use anyhow::{anyhow, bail, Context, Result};
 use fmi::schema::fmi2::{Causality, Fmi2ModelDescription, ScalarVariableElement};
 use fmi::schema::traits::FmiModelDescription;
@@ -87,7 +87,7 @@ pub fn closed_loop_ssp(
 }
 
 fn read_component(name: &'static str, fmu: &[u8]) -> Result<Component> {
-    let mut zip = zip::ZipArchive::new(Cursor::new(fmu))
+    let mut zip = ::zip::ZipArchive::new(Cursor::new(fmu))
         .with_context(|| format!("{name} FMU: not a ZIP archive"))?;
     let mut xml = String::new();
     zip.by_name("modelDescription.xml")
@@ -366,7 +366,7 @@ mod tests {
     }
 
     fn ssd_of(ssp: &[u8]) -> String {
-        let mut z = zip::ZipArchive::new(Cursor::new(ssp)).unwrap();
+        let mut z = ::zip::ZipArchive::new(Cursor::new(ssp)).unwrap();
         let mut s = String::new();
         z.by_name("SystemStructure.ssd")
             .unwrap()
@@ -414,7 +414,7 @@ mod tests {
             "the annotation is the last child of ssd:System (SSP 1.0 schema order)"
         );
 
-        let z = zip::ZipArchive::new(Cursor::new(&ssp[..])).unwrap();
+        let z = ::zip::ZipArchive::new(Cursor::new(&ssp[..])).unwrap();
         let mut names: Vec<String> = z.file_names().map(|n| n.unwrap().to_string()).collect();
         names.sort();
         assert_eq!(
@@ -432,7 +432,7 @@ mod tests {
         let (c, p) = (controller(), plant());
         let a = closed_loop_ssp(&c, &p, &[], &[]).unwrap();
         assert_eq!(a, closed_loop_ssp(&c, &p, &[], &[]).unwrap());
-        let mut z = zip::ZipArchive::new(Cursor::new(&a[..])).unwrap();
+        let mut z = ::zip::ZipArchive::new(Cursor::new(&a[..])).unwrap();
         let mut inner = Vec::new();
         z.by_name("resources/plant.fmu")
             .unwrap()

@@ -1,0 +1,16 @@
+//! tsfmu: design a sliding-mode-observer-based fuzzy controller for a TS model and export it as
+//! FMI 2.0 co-simulation FMUs.
+//!
+//! The crate is a library with a thin binary (`src/main.rs`, clap dispatch only):
+//! - [`commands`]: one module per CLI command (`design`, `export`, `simulate`, `fig1`);
+//! - [`package`]: what goes into a file: the .fmu archive and its documentation, the SSP, the
+//!   FMU kinds and their embedded binaries, prebuilt binaries of other platforms, and writing a
+//!   set of output files atomically;
+//! - [`cosim`]: the built-in co-simulation master, its FMU slaves (through the `fmi` crate), the
+//!   recorded trajectory, CSV and PNG output.
+
+#![forbid(unsafe_code)]
+
+pub mod commands;
+pub mod cosim;
+pub mod package;

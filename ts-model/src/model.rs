@@ -1,7 +1,7 @@
 //! The validated TS model (2) with the plant (1) it approximates.
 //!
-//! Naming follows NOTES.md: `rules[i].a` is the rule matrix A_i of (2)/(61); the blocks
-//! A_j^11.. of T A_j T^-1 live in the design crate, never here.
+//! Naming follows docs/readings.md R1: `rules[i].a` is the rule matrix A_i of (2)/(61); the
+//! blocks A_j^11.. of T A_j T^-1 live in the design crate, never here.
 
 use crate::expr::Expr;
 use nalgebra::DMatrix;
@@ -48,7 +48,9 @@ pub fn normalize_memberships(h: &mut [f64]) -> Result<(), usize> {
 }
 
 /// Bounds of the Theorem as stated by the user: (22), ||xi|| <= k1 ||y||, ||psi + R xi|| <= k8 ||x||.
+/// Unknown keys are refused (in the model file and in design.json).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bounds {
     pub k1: f64,
     pub k2: f64,
@@ -101,7 +103,7 @@ pub struct PublishedGains {
 
 /// The nonlinear plant (1): x' = f(x, u) + R xi, y = C x, with named scalar parameters.
 #[derive(Debug, Clone)]
-pub struct Plant {
+pub struct PlantSpec {
     /// f(x, u), n_x expressions in the state, input and parameter names.
     pub f: Vec<Expr>,
     /// xi (rows of R), expressions in the state, input and parameter names.
@@ -110,6 +112,9 @@ pub struct Plant {
     pub parameters: Vec<(String, f64)>,
     pub x0: Vec<f64>,
 }
+
+/// The former name of [`PlantSpec`], kept for callers in other crates.
+pub type Plant = PlantSpec;
 
 /// A box region of the state and input space, sampled for psi (3) and the bounds a posteriori.
 #[derive(Debug, Clone)]
@@ -137,7 +142,7 @@ pub struct TsModel {
     pub rules: Vec<Rule>,
     pub c: DMatrix<f64>,
     pub r: DMatrix<f64>,
-    pub plant: Option<Plant>,
+    pub plant: Option<PlantSpec>,
     pub bounds: Bounds,
     pub design: DesignChoices,
     pub published: Option<PublishedGains>,
@@ -149,22 +154,87 @@ pub struct TsModel {
 }
 
 impl TsModel {
+    /// n_x, the number of states.
     pub fn nx(&self) -> usize {
         self.c.ncols()
     }
+    /// n_y, the number of measured outputs.
     pub fn ny(&self) -> usize {
         self.c.nrows()
     }
+    /// n_u, the number of inputs.
     pub fn nu(&self) -> usize {
         self.rules[0].b.ncols()
     }
+    /// s, the number of rules.
     pub fn s(&self) -> usize {
         self.rules.len()
     }
 
-    /// The paper's example (59)-(62), parsed from the embedded `examples/paper.toml`.
-    pub fn paper() -> TsModel {
-        crate::file::parse_model(crate::PAPER_EXAMPLE_TOML, "examples/paper.toml")
-            .expect("the embedded paper example is valid")
+    /// y = C x (1).
+    pub fn output_into(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = (0..x.len()).map(|j| self.c[(i, j)] * x[j]).sum();
+        }
+    }
+
+    /// Premise variables z from the measured outputs y.
+    pub fn premise_into(&self, y: &[f64], z: &mut [f64]) {
+        for (zk, e) in z.iter_mut().zip(&self.premise) {
+            *zk = e.eval(y);
+        }
+    }
+
+    /// The weights h_i(z) the runtime uses: the raw memberships made convex by
+    /// [`normalize_memberships`]. A non-finite raw membership makes every weight NaN (so that
+    /// whatever is computed from them is NaN and reported, not a number).
+    pub fn weights_into(&self, z: &[f64], h: &mut [f64]) {
+        self.memberships_into(z, h);
+        if normalize_memberships(h).is_err() {
+            h.fill(f64::NAN);
+        }
+    }
+
+    /// Raw memberships h_i(z) of (2), as the model file defines them (what the file checks test;
+    /// the runtime uses [`TsModel::weights_into`]).
+    pub fn memberships_into(&self, z: &[f64], h: &mut [f64]) {
+        for (hi, rule) in h.iter_mut().zip(&self.rules) {
+            *hi = rule.membership.eval(z);
+        }
+    }
+
+    /// Names bound to the plant's f and xi expressions, in order: states, inputs, parameters.
+    pub fn plant_variables(&self) -> Vec<&str> {
+        let params = self
+            .plant
+            .iter()
+            .flat_map(|p| p.parameters.iter().map(|(n, _)| n.as_str()));
+        self.state_names
+            .iter()
+            .chain(&self.input_names)
+            .map(String::as_str)
+            .chain(params)
+            .collect()
     }
 }
+
+impl PlantSpec {
+    /// Length of the value vector of f and xi: n_x + n_u + parameters.
+    pub fn n_values(&self, nu: usize) -> usize {
+        self.x0.len() + nu + self.parameters.len()
+    }
+
+    /// Fill `vals` = [x, u, parameters] (length [`PlantSpec::n_values`]) for f and xi.
+    pub fn values_into(&self, x: &[f64], u: &[f64], vals: &mut [f64]) {
+        let params = self.parameters.iter().map(|(_, v)| *v);
+        for (slot, v) in vals
+            .iter_mut()
+            .zip(x.iter().chain(u).copied().chain(params))
+        {
+            *slot = v;
+        }
+    }
+}
+
+mod schedule;
+pub use schedule::{NonFinite, Schedule};

@@ -1,7 +1,8 @@
 //! psi (3) on the region grid: zero for the exact sector-nonlinearity models, positive otherwise.
 
 use ts_model::file::parse_model;
-use ts_model::psi::{for_each_point, max_psi};
+use ts_model::psi::max_psi;
+use ts_model::region::for_each_point;
 use ts_model::{TsModel, PAPER_EXAMPLE_TOML};
 
 #[test]

@@ -2,8 +2,10 @@
 //! Matrix sizes follow from the name lists: n_x = states, n_u = inputs, n_y = outputs.
 
 use super::convert::{bad, check_name, expr, finite, matrix, sized_matrix, vector, Bad};
-use super::raw::{RawBounds, RawDesign, RawModel, RawPlant, RawPublished, RawRegion};
-use crate::model::{Bounds, DesignChoices, Dominant, Plant, PublishedGains, Region, Rule, TsModel};
+use super::raw::{RawDesign, RawModel, RawPlant, RawPublished, RawRegion};
+use crate::model::{
+    Bounds, DesignChoices, Dominant, PlantSpec, PublishedGains, Region, Rule, TsModel,
+};
 use nalgebra::DMatrix;
 use toml::Value;
 
@@ -228,7 +230,7 @@ fn plant(
     n: &Sizes,
     n_xi: usize,
     names: &mut Names,
-) -> Result<Plant, Bad> {
+) -> Result<PlantSpec, Bad> {
     let mut parameters = Vec::with_capacity(p.parameters.len());
     for (name, value) in &p.parameters {
         let field = format!("plant.parameters.{name}");
@@ -270,7 +272,7 @@ fn plant(
             .map(|(k, s)| expr(s, &vars, &format!("{field}[{k}]"), hint))
             .collect::<Result<Vec<_>, _>>()
     };
-    Ok(Plant {
+    Ok(PlantSpec {
         f: compile(&p.f, "plant.f")?,
         xi: compile(&p.xi, "plant.xi")?,
         parameters,
@@ -278,7 +280,7 @@ fn plant(
     })
 }
 
-fn bounds(b: &RawBounds) -> Result<Bounds, Bad> {
+fn bounds(b: &Bounds) -> Result<Bounds, Bad> {
     let items = [
         ("k1", b.k1),
         ("k2", b.k2),
@@ -301,18 +303,7 @@ fn bounds(b: &RawBounds) -> Result<Bounds, Bad> {
             return bad(field, format!("must be {want}, found {v}"));
         }
     }
-    Ok(Bounds {
-        k1: b.k1,
-        k2: b.k2,
-        k3: b.k3,
-        k4: b.k4,
-        k5: b.k5,
-        k6: b.k6,
-        k7: b.k7,
-        k8: b.k8,
-        ev11: b.ev11,
-        ev21: b.ev21,
-    })
+    Ok(*b)
 }
 
 fn design(d: &RawDesign, n: &Sizes) -> Result<DesignChoices, Bad> {

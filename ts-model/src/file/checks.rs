@@ -1,7 +1,7 @@
 //! Checks on an assembled model: C full row rank, A_s Hurwitz, memberships a partition of unity.
 
 use super::convert::{bad, Bad};
-use crate::psi::for_each_point;
+use crate::region::for_each_point;
 use crate::TsModel;
 use nalgebra::DMatrix;
 

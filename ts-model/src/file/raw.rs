@@ -1,7 +1,7 @@
 //! The model file as serde reads it. Matrices stay `toml::Value` so that their errors can name
 //! the entry (ragged rows, non-numbers, NaN) and the expected size.
 
-use crate::model::Objective;
+use crate::model::{Bounds, Objective};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use toml::Value;
@@ -24,7 +24,7 @@ pub(super) struct RawModel {
     pub premise: RawPremise,
     pub rules: Vec<RawRule>,
     pub plant: Option<RawPlant>,
-    pub bounds: RawBounds,
+    pub bounds: Bounds,
     pub design: RawDesign,
     pub published: Option<RawPublished>,
     pub region: Option<RawRegion>,
@@ -59,22 +59,6 @@ pub(super) struct RawPlant {
     #[serde(default)]
     pub parameters: BTreeMap<String, f64>,
     pub x0: Vec<f64>,
-}
-
-/// Mirror of [`crate::model::Bounds`] that rejects unknown keys.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawBounds {
-    pub k1: f64,
-    pub k2: f64,
-    pub k3: f64,
-    pub k4: f64,
-    pub k5: f64,
-    pub k6: f64,
-    pub k7: f64,
-    pub k8: f64,
-    pub ev11: f64,
-    pub ev21: f64,
 }
 
 #[derive(Debug, Deserialize)]

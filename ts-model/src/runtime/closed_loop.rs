@@ -2,8 +2,10 @@
 //! at each communication point t_k read y_k = C x(t_k), compute u_k = -K_z(y_k) x_hat(t_k) (34),
 //! then step the plant (1) and the observer (31) over [t_k, t_k + h] with u_k, y_k held.
 
-use super::{Injection, ObserverController, ParamError, Plant, PlantError, StepError};
-use crate::design_file::{ControllerGains, GainSource};
+use super::{Injection, ObserverController, ParamError, PlantError, PlantIntegrator, StepError};
+/// Moved to [`crate::design_file`]; re-exported for the callers in other crates.
+pub use crate::design_file::published_gains;
+use crate::design_file::ControllerGains;
 use crate::TsModel;
 
 /// Options of [`simulate`]; `Default` is the paper's Fig. 1 run with a 1 ms communication step.
@@ -114,33 +116,6 @@ pub enum SimError {
     Options(String),
 }
 
-/// The gains published with `model` (the paper's (63)-(64)) as a runtime gain set, or `None`
-/// if the file has no complete `[published]` G1, G2, K. alpha is the file's `design.alpha`.
-/// The paper publishes no P21; P21 = I is used: for n_y = 1, alpha ||P21|| P21^-1 = alpha for
-/// every P21 > 0, so the choice does not matter there.
-pub fn published_gains(model: &TsModel) -> Option<ControllerGains> {
-    let p = model.published.as_ref()?;
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-            .collect()
-    };
-    if p.k.len() != model.s() {
-        return None;
-    }
-    let ny = model.ny();
-    Some(ControllerGains {
-        source: GainSource::Published,
-        g1: rows(p.g1.as_ref()?),
-        g2: rows(p.g2.as_ref()?),
-        k: p.k.iter().map(rows).collect(),
-        alpha: model.design.alpha,
-        p21: (0..ny)
-            .map(|i| (0..ny).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-            .collect(),
-    })
-}
-
 /// Run the closed loop (1) + (31) + (34) from t = 0 to `opts.t_end`.
 pub fn simulate(
     model: &TsModel,
@@ -153,7 +128,7 @@ pub fn simulate(
             opts.h, opts.t_end
         )));
     }
-    let mut plant = Plant::new(model)?;
+    let mut plant = PlantIntegrator::new(model)?;
     plant.set_dt(opts.plant_dt)?;
     for (name, value) in &opts.parameters {
         plant.set_parameter(name, *value)?;

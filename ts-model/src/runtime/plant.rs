@@ -6,7 +6,7 @@
 //! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
 
 use super::linalg::{mat_vec_add, norm};
-use super::{check_finite, check_len, check_substeps, substeps, StepError};
+use super::{check_finite, check_len, substep_count, StepError};
 use crate::expr::Expr;
 use crate::TsModel;
 
@@ -30,7 +30,7 @@ pub enum PlantError {
 
 /// Plant (1) of a [`TsModel`], with preallocated RK4 stages.
 #[derive(Debug, Clone)]
-pub struct Plant {
+pub struct PlantIntegrator {
     nx: usize,
     nu: usize,
     ny: usize,
@@ -79,9 +79,9 @@ impl Rhs {
     }
 }
 
-impl Plant {
+impl PlantIntegrator {
     /// The plant of `model` with its default parameters and [`DEFAULT_DT`].
-    pub fn new(model: &TsModel) -> Result<Plant, PlantError> {
+    pub fn new(model: &TsModel) -> Result<PlantIntegrator, PlantError> {
         let p = model
             .plant
             .as_ref()
@@ -145,7 +145,7 @@ impl Plant {
             .collect();
         let mut vars = vec![0.0; nx + nu];
         vars.extend(p.parameters.iter().map(|(_, v)| *v));
-        Ok(Plant {
+        Ok(PlantIntegrator {
             nx,
             nu,
             ny,
@@ -189,7 +189,7 @@ impl Plant {
         &self.param_names
     }
 
-    /// Current parameter values, in the order of [`Plant::parameter_names`].
+    /// Current parameter values, in the order of [`PlantIntegrator::parameter_names`].
     pub fn parameters(&self) -> &[f64] {
         &self.rhs.vars[self.nx + self.nu..]
     }
@@ -280,11 +280,10 @@ impl Plant {
         if h == 0.0 {
             return Ok(());
         }
-        check_substeps(h, self.dt)?;
+        let n = substep_count(h, self.dt)?;
         let nx = self.nx;
         self.rhs.vars[nx..nx + self.nu].copy_from_slice(u);
         self.xw.copy_from_slice(x);
-        let n = substeps(h, self.dt);
         let dt = h / n as f64;
         let (k1, k2, k3, k4, xt, xw) = (
             &mut self.k1,

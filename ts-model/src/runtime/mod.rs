@@ -1,7 +1,7 @@
 //! Runtime of the paper's loop: observer (31) with injection (19), controller (34), plant (1).
 //!
 //! Everything called per communication step ([`ObserverController::control`],
-//! [`ObserverController::step`], [`Plant::step`]) works on preallocated buffers: no heap
+//! [`ObserverController::step`], [`PlantIntegrator::step`]) works on preallocated buffers: no heap
 //! allocation, no panic on numeric input (non-finite values are reported as [`StepError`] and
 //! leave the caller's state untouched). Matrices are plain row-major `f64` slices.
 
@@ -12,7 +12,10 @@ pub mod plant;
 mod validity;
 
 pub use observer::{Injection, ObserverController, ObserverParams, ParamError};
-pub use plant::{Plant, PlantError};
+pub use plant::{PlantError, PlantIntegrator};
+
+/// The former name of [`PlantIntegrator`], kept for callers in other crates.
+pub type Plant = PlantIntegrator;
 pub use validity::Validity;
 
 /// Why a step (or a control evaluation) was refused; the caller's state is left unchanged.
@@ -95,9 +98,13 @@ pub(crate) fn check_len(
 /// refused instead of blocking the caller (an FMU host) for minutes or hours.
 pub const MAX_SUBSTEPS: f64 = 1e6;
 
-/// [`StepError::TooManySubsteps`] if covering `h` needs more than [`MAX_SUBSTEPS`] of `dt`.
-pub(crate) fn check_substeps(h: f64, dt: f64) -> Result<(), StepError> {
-    let needed = (h / dt).ceil();
+/// Slack, in sub-steps, that keeps h = 10 dt from becoming 11 sub-steps through rounding.
+const SUBSTEP_SLACK: f64 = 1e-9;
+
+/// The one sub-step rule of the runtime: the number of equal sub-steps (h/n each) of at most
+/// `dt` that cover `h`, or [`StepError::TooManySubsteps`] beyond [`MAX_SUBSTEPS`].
+pub(crate) fn substep_count(h: f64, dt: f64) -> Result<usize, StepError> {
+    let needed = (h / dt - SUBSTEP_SLACK).ceil();
     if needed > MAX_SUBSTEPS {
         return Err(StepError::TooManySubsteps {
             h,
@@ -106,14 +113,14 @@ pub(crate) fn check_substeps(h: f64, dt: f64) -> Result<(), StepError> {
             limit: MAX_SUBSTEPS,
         });
     }
-    Ok(())
+    Ok(substeps(h, dt))
 }
 
-/// Number of sub-steps of at most `dt` that cover `h` exactly (h/n each); a slack of 1e-9
-/// sub-steps keeps h = 10 dt from becoming 11 sub-steps through rounding. Public so that
-/// analyses of the sampled loop (ts-design's `sampled`) use exactly the runtime's sub-steps.
+/// Number of sub-steps of at most `dt` that cover `h` exactly (h/n each), by the rule of
+/// [`substep_count`] without its cap. Public so that analyses of the sampled loop (ts-design's
+/// `sampled`) use exactly the runtime's sub-steps.
 pub fn substeps(h: f64, dt: f64) -> usize {
-    let n = (h / dt - 1e-9).ceil();
+    let n = (h / dt - SUBSTEP_SLACK).ceil();
     if n < 1.0 {
         1
     } else {

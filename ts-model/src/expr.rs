@@ -22,6 +22,17 @@ pub const STACK_SIZE: usize = 32;
 /// Parenthesis / unary nesting the parser accepts (guards its recursion).
 pub const MAX_NESTING: usize = 64;
 
+/// Most operands (numbers and names) one expression may have: a 1M-term expression still
+/// compiles (in linear time, about 1 s), a larger one is refused before it is parsed. Every
+/// evaluation costs its length, in an FMU sub-step as much as anywhere.
+pub const MAX_OPERANDS: usize = 1 << 20;
+
+/// Most characters one expression may have (a 1M-term sum of short names is about 5M).
+pub const MAX_CHARS: usize = 16 << 20;
+
+/// Characters of the source an error message quotes; a longer source is shown around the column.
+const QUOTE_CHARS: usize = 60;
+
 /// Built-in constants; a variable of the same name shadows them.
 pub const CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std::f64::consts::E)];
 
@@ -307,14 +318,33 @@ impl fmt::Debug for Expr {
     }
 }
 
-/// Why an expression failed to compile.
+/// Why an expression failed to compile. Displayed on one line; a long source is quoted only
+/// around the column.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message} at column {column} in \"{source_text}\"")]
+#[error("{message} at column {column} in \"{}\"", quote(source_text, *column))]
 pub struct ExprError {
+    /// The expression's text.
     pub source_text: String,
     /// 1-based character column.
     pub column: usize,
+    /// What is wrong.
     pub message: String,
+}
+
+/// `src`, or for a long one the [`QUOTE_CHARS`] characters around `column` with "..." marks.
+fn quote(src: &str, column: usize) -> String {
+    if src.len() <= QUOTE_CHARS {
+        return src.to_string();
+    }
+    let start = column.saturating_sub(QUOTE_CHARS / 2 + 1);
+    let part: String = src.chars().skip(start).take(QUOTE_CHARS).collect();
+    let head = if start > 0 { "..." } else { "" };
+    let tail = if src.chars().nth(start + QUOTE_CHARS).is_some() {
+        "..."
+    } else {
+        ""
+    };
+    format!("{head}{part}{tail}")
 }
 
 impl Expr {
@@ -712,9 +742,21 @@ struct Token {
 
 type PErr = (usize, String);
 
+/// Tokens of `src`, refusing more than [`MAX_CHARS`] characters or [`MAX_OPERANDS`] operands
+/// before the parser sees them.
 fn lex(src: &str) -> Result<Vec<Token>, PErr> {
+    if src.len() > MAX_CHARS {
+        return Err((
+            1,
+            format!(
+                "expression has {} bytes, more than the {MAX_CHARS} accepted; split it",
+                src.len()
+            ),
+        ));
+    }
     let chars: Vec<char> = src.chars().collect();
     let mut out = Vec::new();
+    let mut operands = 0usize;
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
@@ -741,49 +783,74 @@ fn lex(src: &str) -> Result<Vec<Token>, PErr> {
                 end: col + 1,
             });
             i += 1;
-        } else if c.is_ascii_digit() || c == '.' {
-            let start = i;
-            while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
-                i += 1;
+        } else if c.is_ascii_digit() || c.is_ascii_alphabetic() || c == '.' || c == '_' {
+            operands += 1;
+            if operands > MAX_OPERANDS {
+                return Err((
+                    col,
+                    format!(
+                        "expression has more than {MAX_OPERANDS} operands (numbers and names); \
+                         split it"
+                    ),
+                ));
             }
-            // Exponent only if a digit follows ("2e" alone would be 2 times the constant e
-            // written without '*', which we do not accept either: report it as malformed).
-            if i < chars.len() && (chars[i] == 'e' || chars[i] == 'E') {
-                i += 1;
-                if i < chars.len() && (chars[i] == '+' || chars[i] == '-') {
-                    i += 1;
-                }
-                while i < chars.len() && chars[i].is_ascii_digit() {
-                    i += 1;
-                }
-            }
-            let text: String = chars[start..i].iter().collect();
-            let value: f64 = text
-                .parse()
-                .map_err(|_| (col, format!("malformed number '{text}'")))?;
-            if !value.is_finite() {
-                return Err((col, format!("number '{text}' is out of range")));
-            }
-            out.push(Token {
-                tok: Tok::Num(value),
-                col,
-                end: i + 1,
-            });
-        } else if c.is_ascii_alphabetic() || c == '_' {
-            let start = i;
-            while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
-                i += 1;
-            }
-            out.push(Token {
-                tok: Tok::Ident(chars[start..i].iter().collect()),
-                col,
-                end: i + 1,
-            });
+            let number = c.is_ascii_digit() || c == '.';
+            i = if number {
+                lex_number(&chars, i, &mut out)?
+            } else {
+                lex_name(&chars, i, &mut out)
+            };
         } else {
             return Err((col, format!("unexpected character '{c}'")));
         }
     }
     Ok(out)
+}
+
+/// The number starting at `chars[i]`; returns the index after it.
+fn lex_number(chars: &[char], mut i: usize, out: &mut Vec<Token>) -> Result<usize, PErr> {
+    let (start, col) = (i, i + 1);
+    while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
+        i += 1;
+    }
+    // Exponent only if a digit follows ("2e" alone would be 2 times the constant e
+    // written without '*', which we do not accept either: report it as malformed).
+    if i < chars.len() && (chars[i] == 'e' || chars[i] == 'E') {
+        i += 1;
+        if i < chars.len() && (chars[i] == '+' || chars[i] == '-') {
+            i += 1;
+        }
+        while i < chars.len() && chars[i].is_ascii_digit() {
+            i += 1;
+        }
+    }
+    let text: String = chars[start..i].iter().collect();
+    let value: f64 = text
+        .parse()
+        .map_err(|_| (col, format!("malformed number '{text}'")))?;
+    if !value.is_finite() {
+        return Err((col, format!("number '{text}' is out of range")));
+    }
+    out.push(Token {
+        tok: Tok::Num(value),
+        col,
+        end: i + 1,
+    });
+    Ok(i)
+}
+
+/// The name starting at `chars[i]`; returns the index after it.
+fn lex_name(chars: &[char], mut i: usize, out: &mut Vec<Token>) -> usize {
+    let (start, col) = (i, i + 1);
+    while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
+        i += 1;
+    }
+    out.push(Token {
+        tok: Tok::Ident(chars[start..i].iter().collect()),
+        col,
+        end: i + 1,
+    });
+    i
 }
 
 // ---------------------------------------------------------------- parser + code generation

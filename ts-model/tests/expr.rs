@@ -2,6 +2,8 @@
 
 use std::f64::consts::{E, PI};
 use ts_model::expr::{Expr, ExprError, MAX_NESTING, STACK_SIZE};
+use ts_model::file::parse_model;
+use ts_model::PAPER_EXAMPLE_TOML;
 
 fn ev(src: &str, vars: &[&str], vals: &[f64]) -> f64 {
     match Expr::parse(src, vars) {
@@ -312,4 +314,68 @@ fn random_expressions_match_direct_evaluation() {
             "{src}: {got} vs {want}"
         );
     }
+}
+
+// ---------------------------------------------------------------- size (issue 12)
+
+fn sum_of(n: usize) -> String {
+    vec!["x1"; n].join(" + ")
+}
+
+/// Best of three, to see the algorithm through the noise of a shared machine.
+fn parse_secs(src: &str) -> f64 {
+    (0..3)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            Expr::parse(src, &["x1"]).expect("within the caps");
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn a_million_terms_parse_in_linear_time() {
+    let (small, large) = (sum_of(250_000), sum_of(1_000_000));
+    let (ts, tl) = (parse_secs(&small), parse_secs(&large));
+    // 4x the terms: linear is ~4x, quadratic would be ~16x.
+    assert!(
+        tl < 8.0 * ts && tl < 10.0,
+        "250k terms {ts:.3} s, 1M terms {tl:.3} s"
+    );
+    let e = Expr::parse(&large, &["x1"]).unwrap();
+    assert_eq!(e.eval(&[1.0]), 1e6);
+}
+
+#[test]
+fn more_operands_than_the_cap_are_refused_naming_the_field() {
+    let n = ts_model::expr::MAX_OPERANDS + 1;
+    let toml = PAPER_EXAMPLE_TOML.replacen(
+        "\"-x1 + (3 + sin(x2)) / 2 * x2\"",
+        &format!("\"-x1 + 0 * ({}) + (3 + sin(x2)) / 2 * x2\"", sum_of(n)),
+        1,
+    );
+    let t = std::time::Instant::now();
+    let e = parse_model(&toml, "big.toml").unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(e.field, "plant.f[0]");
+    assert!(msg.contains("operands"), "{msg}");
+    assert!(
+        !msg.contains('\n') && msg.len() < 400,
+        "{} chars: {msg}",
+        msg.len()
+    );
+    assert!(t.elapsed().as_secs_f64() < 20.0, "took {:?}", t.elapsed());
+}
+
+#[test]
+fn errors_in_long_expressions_quote_only_around_the_column() {
+    let src = format!("{} + )", sum_of(10_000));
+    let e = Expr::parse(&src, &["x1"]).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.len() < 200, "{msg}");
+    assert!(msg.contains("x1 + )"), "{msg}");
+    assert_eq!(e.source_text, src);
+    // Short sources are quoted whole, as before.
+    let e = Expr::parse("x1 + )", &["x1"]).unwrap_err();
+    assert!(e.to_string().ends_with("in \"x1 + )\""), "{e}");
 }

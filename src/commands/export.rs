@@ -83,26 +83,20 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let ctrl =
         ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
     let mut extra = match &args.binaries {
-        Some(dir) => crate::package::binaries::load(
-            dir,
-            &[
-                controller_model::MODEL_IDENTIFIER,
-                plant_model::MODEL_IDENTIFIER,
-            ],
-        )?,
+        Some(dir) => crate::package::binaries::load(dir, &registry::identifiers())?,
         None => Default::default(),
     };
     let mut extra_of = |id: &str| extra.remove(id).unwrap_or_default();
     let controller = package_controller(
         &ctrl,
-        registry::CONTROLLER,
+        registry::controller(),
         extra_of(controller_model::MODEL_IDENTIFIER),
     )?;
     let plant_extra = extra_of(plant_model::MODEL_IDENTIFIER);
     let plant = match model.plant {
         Some(_) => {
             let data = PlantData::from_text(&model.source, &model_origin)?;
-            Some(package_plant(&data, registry::PLANT, plant_extra)?)
+            Some(package_plant(&data, registry::plant(), plant_extra)?)
         }
         None if !plant_extra.is_empty() => bail!(
             "--binaries holds plant binaries ({}), but model {} has no [plant] section",

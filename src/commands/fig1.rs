@@ -52,7 +52,7 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     let published = published_design(&model).context("the paper example has published gains")?;
     let plant_path = out("plant.fmu");
     let plant = PlantData::from_text(&model.source, ORIGIN)?;
-    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, registry::PLANT)?)?;
+    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, registry::plant())?)?;
     println!("plant:       {}", plant_path.display());
     let published_path = out("controller.fmu");
     let published_staged = set.stage(
@@ -121,7 +121,7 @@ pub fn run(args: &Fig1Args) -> Result<()> {
 
 fn controller_bytes(model: &TsModel, file: &DesignFile, origin: &str) -> Result<Vec<u8>> {
     let data = ControllerData::from_bytes(&model.source, ORIGIN, &design_json(file), origin)?;
-    controller_fmu(&data, registry::CONTROLLER)
+    controller_fmu(&data, registry::controller())
 }
 
 /// ||x(t)|| at every row, from the plant's outputs x[i].

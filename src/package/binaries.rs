@@ -374,7 +374,7 @@ mod tests {
     use super::*;
 
     fn own_so() -> Vec<u8> {
-        crate::package::registry::PLANT.to_vec()
+        crate::package::registry::plant().to_vec()
     }
 
     #[test]

@@ -36,31 +36,13 @@ pub fn package_controller(
     extra: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<u8>> {
     let d = data.description()?;
-    let readings = [
-        "Observer (31): x_hat' = A_z x_hat + B_z u + G1 (y - C x_hat) - G2 N with the output \
-         line y_hat = C x_hat; the model error psi is unknown to the observer and dropped \
-         (NOTES.md).",
-        "Injection (19): N = -alpha ||P21|| P21^-1 e/||e|| for e = y - C x_hat != 0, else 0, so \
-         -G2 N drives y_hat toward y. The published example gives no P21; P21 = I is used \
-         (for n_y = 1 the injection does not depend on P21).",
-        "Gains (32): G1 = T^-1 [A_j^12; A_j^22 - A_j^s], G2 = T^-1 [0; I]. The paper's published \
-         G1 = [1.5; 11.5] differs from (32)'s [1.5; 11] (NOTES.md); this FMU uses the gains of \
-         resources/design.json.",
-        "Controller (34): u = -K_z x_hat = -sum_i h_i(z) K_i x_hat, with z the premise computed \
-         from the current input y (direct feedthrough y -> u).",
-        "Time discretisation: over a communication step [t, t + h] the observer holds y (the \
-         input at the step) and u (the output at t, the value the plant received) and takes \
-         ceil(h/dt) sub-steps. injection = 1 (implicit, Acary-Brogliato) is the default: an \
-         explicit step chatters with amplitude about alpha dt and settles at an offset at 1 ms.",
-    ];
-    let intro = format!(
-        "Sliding-mode observer and fuzzy controller for the TS model <b>{}</b> ({}), as an FMI \
-         2.0 co-simulation FMU. Gains: {}.",
-        html(&data.model.name),
-        html(&data.model.description),
-        html(&format!("{:?}", data.gains().source).to_lowercase()),
+    let intro = controller_model::docs::intro(data, html);
+    let doc = documentation(
+        &d.info,
+        &d.variables,
+        &intro,
+        &controller_model::docs::READINGS,
     );
-    let doc = documentation(&d.info, &d.variables, &intro, &readings);
     package(
         &d.info,
         &d.variables,
@@ -84,21 +66,8 @@ pub fn package_plant(
     extra: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<u8>> {
     let d = data.description()?;
-    let readings = [
-        "Plant (1): x' = f(x, u) + R xi(x, u), y = C x, with f, xi and the parameters of the \
-         model file's [plant]; for the paper this is (59) with xi = c x2, c = 0.5 (NOTES.md: \
-         the loop also stabilises with c = -0.5 and c = 0).",
-        "Integration: u is held over each communication step, which is split into ceil(h/dt) \
-         equal classic RK4 sub-steps. Measured on the paper's plant under a 10 ms held state \
-         feedback over 1 s: error 5.5e-8 at dt = 1e-2, 3.5e-9 at 5e-3, 2.3e-10 at 2.5e-3 \
-         (ratio 15-16 per halving, 4th order); at the default dt = 1e-4 it is at rounding level.",
-    ];
-    let intro = format!(
-        "The nonlinear plant of the model <b>{}</b> ({}), as an FMI 2.0 co-simulation FMU.",
-        html(&data.model.name),
-        html(&data.model.description)
-    );
-    let doc = documentation(&d.info, &d.variables, &intro, &readings);
+    let intro = plant_model::docs::intro(data, html);
+    let doc = documentation(&d.info, &d.variables, &intro, &plant_model::docs::READINGS);
     package(
         &d.info,
         &d.variables,
@@ -198,7 +167,8 @@ fn html(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// documentation/index.html: what the FMU is, the paper reading it implements, its variables.
+/// documentation/index.html: what the FMU is and the paper reading it implements (the model
+/// crate's `docs` module), then its variables.
 fn documentation(
     info: &ModelInfo,
     vars: &[ScalarVariable],

@@ -11,6 +11,7 @@
 //! `e_y[j]`; tunable `G1`, `G2`, `K1..Ks`, `alpha`, `P21`, `injection`; fixed `x_hat0`, `dt`, `eps`.
 
 pub mod data;
+pub mod docs;
 pub mod model;
 pub mod table;
 

@@ -10,6 +10,7 @@
 //! `dt`; the plant's named parameters (tunable).
 
 pub mod data;
+pub mod docs;
 pub mod model;
 pub mod table;
 

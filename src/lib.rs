@@ -7,10 +7,12 @@
 //!   FMU kinds and their embedded binaries, prebuilt binaries of other platforms, and writing a
 //!   set of output files atomically;
 //! - [`cosim`]: the built-in co-simulation master, its FMU slaves (through the `fmi` crate), the
-//!   recorded trajectory, CSV and PNG output.
+//!   recorded trajectory, CSV and PNG output;
+//! - [`interrupt`]: Ctrl-C / SIGTERM stop a command cleanly (no temporary file left).
 
 #![forbid(unsafe_code)]
 
 pub mod commands;
 pub mod cosim;
+pub mod interrupt;
 pub mod package;

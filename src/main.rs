@@ -35,7 +35,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("tsfmu: error: {e:#}");
-            ExitCode::FAILURE
+            if tsfmu::interrupt::requested() {
+                ExitCode::from(tsfmu::interrupt::EXIT_STATUS)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -19,8 +19,10 @@ fn export(tag: &str, design: Option<&Path>) -> (PathBuf, PathBuf) {
     let mut args: Vec<&std::ffi::OsStr> =
         vec!["export".as_ref(), "--out".as_ref(), dir.as_os_str()];
     if let Some(d) = design {
+        // The hand-made design of the h_max test has no certificate.
         args.push("--design".as_ref());
         args.push(d.as_os_str());
+        args.push("--allow-uncertified".as_ref());
     }
     let out = tsfmu(&args);
     assert!(

@@ -82,6 +82,7 @@ impl DesignArgs {
 
 /// Design, print the report, write design.json; a failed design writes nothing and exits non-zero.
 pub fn run(args: &DesignArgs) -> Result<()> {
+    crate::interrupt::install()?;
     let model = load_model(args.model.as_ref())?;
     let design = ts_design::design(&model, &args.options())?;
     println!("{design}");

@@ -26,6 +26,10 @@ pub struct ExportArgs {
     /// darwin64/tsfmu_plant.dylib, ...); each is checked first (src/package/binaries.rs).
     #[arg(long, value_name = "DIR")]
     pub binaries: Option<PathBuf>,
+    /// Export the gains of --design even when its certificate does not prove them (hand-edited
+    /// gains, a failed or missing report); a `tsfmu: warning:` line says why.
+    #[arg(long)]
+    pub allow_uncertified: bool,
 }
 
 /// The design file bytes to ship and a sentence saying where the gains came from.
@@ -72,6 +76,7 @@ fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, Str
 /// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one), and with
 /// both DIR/closed_loop.ssp.
 pub fn run(args: &ExportArgs) -> Result<()> {
+    crate::interrupt::install()?;
     let model = load_model(args.model.as_ref())?;
     let model_origin = args
         .model
@@ -82,6 +87,21 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let (design_bytes, how, design_origin) = choose_design(&model, args.design.as_deref())?;
     let ctrl =
         ControllerData::from_bytes(&model.source, &model_origin, &design_bytes, &design_origin)?;
+    if let Some(p) = &args.design {
+        if let Err(why) = super::certified::check(&ctrl.design) {
+            if !args.allow_uncertified {
+                bail!(
+                    "design file {}: its gains are not the certified ones: {why} \
+                     (--allow-uncertified exports them anyway)",
+                    p.display()
+                );
+            }
+            eprintln!(
+                "tsfmu: warning: design file {}: exporting uncertified gains: {why}",
+                p.display()
+            );
+        }
+    }
     let mut extra = match &args.binaries {
         Some(dir) => crate::package::binaries::load(dir, &registry::identifiers())?,
         None => Default::default(),

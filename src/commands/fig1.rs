@@ -29,6 +29,7 @@ pub struct Fig1Args {
 const ORIGIN: &str = "the built-in paper example";
 
 pub fn run(args: &Fig1Args) -> Result<()> {
+    crate::interrupt::install()?;
     // Every argument is checked before any work (no folder, no file for a bad step).
     simulate::master::grid(args.step, args.stop)?;
     let model = TsModel::paper();

@@ -1,5 +1,6 @@
 //! The CLI commands, one module each; `src/main.rs` only parses and dispatches.
 
+mod certified;
 pub mod design;
 pub mod export;
 pub mod fig1;

@@ -1,7 +1,15 @@
-//! `tsfmu simulate`: co-simulate a controller and a plant FMU, write CSV and/or PNG.
+//! `tsfmu simulate`: co-simulate a controller and a plant FMU, write CSV and/or PNG. The rows
+//! stream to the CSV and to a decimated copy for the PNG, so a run of any length needs bounded
+//! memory.
 
-use crate::cosim::{csv, parse_override, plot, simulate, Coupling, SimOptions};
+use crate::cosim::csv::CsvWriter;
+use crate::cosim::decimate::Decimator;
+use crate::cosim::plot;
+use crate::cosim::Source;
+use crate::cosim::{parse_override, simulate_into, Coupling, LastRow, Record, Signal, SimOptions};
+use crate::package::atomic;
 use anyhow::Result;
+use std::io::BufWriter;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -72,20 +80,35 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     };
     // The outputs are checked before the run and written as a set after it.
     for p in args.csv.iter().chain(args.png.iter()) {
-        crate::package::atomic::check_output(p)?;
+        atomic::check_output(p)?;
     }
     if let (Some(a), Some(b)) = (&args.csv, &args.png) {
         if a == b {
             anyhow::bail!("--csv and --png name the same file {}", a.display());
         }
     }
-    let traj = simulate(controller, plant, &opts)?;
+    crate::interrupt::install()?;
+    // The rows stream to the CSV and to a decimated copy for the PNG: any --stop runs in
+    // bounded memory.
+    let csv = match &args.csv {
+        Some(p) => Some(CsvWriter::new(BufWriter::new(atomic::Staged::create(p)?))),
+        None => None,
+    };
+    let png = args.png.as_ref().map(|_| Decimator::new(args.step));
+    let mut rec = (LastRow::default(), (Optional(csv), Optional(png)));
+    simulate_into(controller, plant, &opts, &mut rec)?;
     let wall = started.elapsed().as_secs_f64();
-    let mut outputs = crate::package::atomic::FileSet::new();
-    if let Some(p) = &args.csv {
-        outputs.stage(p, csv::to_csv(&traj)?.as_bytes())?;
+    let (last, (Optional(csv), Optional(png))) = rec;
+    let mut outputs = atomic::FileSet::new();
+    if let Some(w) = csv {
+        let staged = w
+            .into_inner()
+            .into_inner()
+            .map_err(|e| anyhow::Error::new(e.into_error()).context("writing the CSV"))?;
+        outputs.add(staged)?;
     }
-    if let Some(p) = &args.png {
+    if let (Some(p), Some(d)) = (&args.png, png) {
+        let traj = d.finish();
         let run = plot::Run {
             label: "",
             traj: &traj,
@@ -93,20 +116,38 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         outputs.stage(p, &plot::render_png(&args.title, &[run])?)?;
     }
     outputs.commit()?;
-    let last = traj.len() - 1;
-    let fmt = |v: Vec<(usize, &crate::cosim::Signal)>| {
+    print_summary(&last, wall);
+    Ok(())
+}
+
+/// A recorder that may be absent (no --csv, no --png).
+struct Optional<R>(Option<R>);
+
+impl<R: Record> Record for Optional<R> {
+    fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> Result<()> {
+        self.0.as_mut().map_or(Ok(()), |r| r.begin(signals, rows))
+    }
+
+    fn row(&mut self, t: f64, values: &[f64]) -> Result<()> {
+        self.0.as_mut().map_or(Ok(()), |r| r.row(t, values))
+    }
+}
+
+/// The line on stderr after a run: steps, wall time, the final x, x_hat and u.
+fn print_summary(last: &LastRow, wall: f64) {
+    let traj = &last.last;
+    let fmt = |v: Vec<(usize, &Signal)>| {
         v.iter()
-            .map(|(_, s)| format!("{:.6}", s.values[last]))
+            .map(|(_, s)| format!("{:.6}", s.values[0]))
             .collect::<Vec<_>>()
             .join(", ")
     };
     eprintln!(
         "{} communication steps in {wall:.2} s; at t = {}: x = [{}], x_hat = [{}], u = [{}]",
-        last,
-        traj.t[last],
+        last.rows - 1,
+        traj.t[0],
         fmt(traj.states()),
         fmt(traj.estimates()),
         fmt(traj.commands()),
     );
-    Ok(())
 }

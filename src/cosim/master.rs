@@ -30,7 +30,7 @@
 //! the plant's inputs, each connected to the controller output of the same name.
 
 use super::progress::Progress;
-use super::trajectory::{Signal, Source, Trajectory};
+use super::trajectory::{Record, Source, Trajectory};
 use super::{Coupling, SimOptions};
 use anyhow::{bail, Context, Result};
 
@@ -54,27 +54,74 @@ pub trait Slave {
     fn terminate(&mut self) -> Result<()>;
 }
 
+/// The communication grid `t_0 = 0, ..., t_N = stop` (see the module doc), computed point by
+/// point so that a run of any length needs no memory for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    step: f64,
+    stop: f64,
+    n: usize,
+}
+
+/// k as f64 is exact up to 2^53; beyond it two communication points could coincide.
+const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
+
+impl Grid {
+    /// Refuses only what cannot be represented: a step or stop that is not a positive number,
+    /// more than 2^53 steps, or a step below the resolution of f64 at the stop time.
+    pub fn new(step: f64, stop: f64) -> Result<Grid> {
+        if !(step.is_finite() && step > 0.0) {
+            bail!("communication step must be a positive number, got {step}");
+        }
+        if !(stop.is_finite() && stop > 0.0) {
+            bail!("stop time must be a positive number, got {stop}");
+        }
+        let q = stop / step;
+        let n = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) {
+            q.round()
+        } else {
+            q.ceil()
+        };
+        if n > MAX_STEPS {
+            bail!(
+                "stop time {stop} / step {step} gives {n:e} communication steps, more than \
+                 2^53: the points k h are not representable as distinct f64"
+            );
+        }
+        // Consecutive points t_k < t_k+1 need h above the spacing of f64 near t = stop.
+        let spacing = f64::from_bits(stop.to_bits() + 1) - stop;
+        if step < 2.0 * spacing {
+            bail!(
+                "communication step {step} is below the resolution of f64 at t = {stop} \
+                 (spacing {spacing:e}): consecutive communication points would coincide"
+            );
+        }
+        Ok(Grid {
+            step,
+            stop,
+            n: (n as usize).max(1),
+        })
+    }
+
+    /// N, the number of communication steps (the grid has N + 1 points).
+    pub fn steps(&self) -> usize {
+        self.n
+    }
+
+    /// t_k.
+    pub fn t(&self, k: usize) -> f64 {
+        if k >= self.n {
+            self.stop
+        } else {
+            k as f64 * self.step
+        }
+    }
+}
+
 /// The communication points `t_0 = 0, ..., t_N = stop` (see the module doc).
 pub fn grid(step: f64, stop: f64) -> Result<Vec<f64>> {
-    if !(step.is_finite() && step > 0.0) {
-        bail!("communication step must be a positive number, got {step}");
-    }
-    if !(stop.is_finite() && stop > 0.0) {
-        bail!("stop time must be a positive number, got {stop}");
-    }
-    let q = stop / step;
-    let n = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) {
-        q.round()
-    } else {
-        q.ceil()
-    };
-    if n > 1e9 {
-        bail!("stop time {stop} / step {step} gives {n} communication steps (more than 1e9)");
-    }
-    let n = (n as usize).max(1);
-    Ok((0..=n)
-        .map(|k| if k == n { stop } else { k as f64 * step })
-        .collect())
+    let g = Grid::new(step, stop)?;
+    Ok((0..=g.steps()).map(|k| g.t(k)).collect())
 }
 
 /// Value references of the two connections, built by matching names.
@@ -109,10 +156,43 @@ fn link(to: (&str, &Variables), from: (&str, &Variables)) -> Result<(Vec<u32>, V
     Ok((src, dst))
 }
 
-/// Checks that every input of either side has a same-named output on the other side.
+/// Checks that every input of either side has a same-named output on the other side, and that
+/// the plant has the states `x[i]` the master records (the two FMUs given the other way round
+/// connect by name too, so this names what is where).
 pub fn check_links(plant: (&str, &Variables), ctrl: (&str, &Variables)) -> Result<()> {
     link(plant, ctrl)?;
     link(ctrl, plant)?;
+    let states = |v: &Variables| {
+        v.outputs
+            .iter()
+            .any(|(n, _)| super::trajectory::index_of(n, "x").is_some())
+    };
+    let names = |v: &[(String, u32)]| {
+        let n: Vec<&str> = v.iter().map(|(n, _)| n.as_str()).collect();
+        if n.is_empty() {
+            "none".to_string()
+        } else {
+            n.join(", ")
+        }
+    };
+    if !states(plant.1) {
+        let swapped = if states(ctrl.1) {
+            "; the two FMUs look swapped (give the controller first: tsfmu simulate CONTROLLER \
+             PLANT)"
+        } else {
+            ""
+        };
+        bail!(
+            "the {} has no outputs x[i], the plant states the master records (its inputs: {}; \
+             its outputs: {}), while the {} has inputs {} and outputs {}{swapped}",
+            plant.0,
+            names(&plant.1.inputs),
+            names(&plant.1.outputs),
+            ctrl.0,
+            names(&ctrl.1.inputs),
+            names(&ctrl.1.outputs),
+        );
+    }
     Ok(())
 }
 
@@ -124,7 +204,39 @@ struct Loop<'a, P: Slave, C: Slave> {
     u: Vec<f64>,
 }
 
-impl<P: Slave, C: Slave> Loop<'_, P, C> {
+impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
+    /// Connects the two slaves by name.
+    fn new(plant: &'a mut P, ctrl: &'a mut C) -> Result<Self> {
+        let (ctrl_u, plant_u) = link(
+            (plant.label(), plant.variables()),
+            (ctrl.label(), ctrl.variables()),
+        )?;
+        let (plant_y, ctrl_y) = link(
+            (ctrl.label(), ctrl.variables()),
+            (plant.label(), plant.variables()),
+        )?;
+        Ok(Loop {
+            y: vec![0.0; plant_y.len()],
+            u: vec![0.0; ctrl_u.len()],
+            links: Links {
+                plant_y,
+                ctrl_y,
+                ctrl_u,
+                plant_u,
+            },
+            plant,
+            ctrl,
+        })
+    }
+
+    fn init(&mut self, stop: f64) -> Result<()> {
+        let (p, c) = (&mut *self.plant, &mut *self.ctrl);
+        p.init(0.0, stop)
+            .with_context(|| format!("{}: initialisation failed", p.label()))?;
+        c.init(0.0, stop)
+            .with_context(|| format!("{}: initialisation failed", c.label()))
+    }
+
     fn plant_to_ctrl(&mut self, t: f64) -> Result<()> {
         let l = &self.links;
         get(self.plant, &l.plant_y, &mut self.y, t)?;
@@ -135,6 +247,33 @@ impl<P: Slave, C: Slave> Loop<'_, P, C> {
         let l = &self.links;
         get(self.ctrl, &l.ctrl_u, &mut self.u, t)?;
         set(self.plant, &l.plant_u, &self.u, t)
+    }
+
+    /// One communication step t -> t1 in the order of `coupling` (module doc).
+    fn step(&mut self, coupling: Coupling, t: f64, t1: f64) -> Result<()> {
+        let h = t1 - t;
+        match coupling {
+            Coupling::GaussSeidel => {
+                step(self.plant, t, h)?;
+                self.plant_to_ctrl(t1)?;
+                step(self.ctrl, t, h)?;
+                self.ctrl_to_plant(t1)
+            }
+            Coupling::Jacobi => {
+                step(self.plant, t, h)?;
+                step(self.ctrl, t, h)?;
+                self.plant_to_ctrl(t1)?;
+                self.ctrl_to_plant(t1)
+            }
+        }
+    }
+
+    fn terminate(&mut self, t_end: f64) -> Result<()> {
+        let (p, c) = (&mut *self.plant, &mut *self.ctrl);
+        p.terminate()
+            .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", p.label()))?;
+        c.terminate()
+            .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", c.label()))
     }
 }
 
@@ -153,131 +292,89 @@ fn step<S: Slave>(s: &mut S, t: f64, h: f64) -> Result<()> {
         .with_context(|| format!("{}: fmi2DoStep failed at t = {t} (h = {h})", s.label()))
 }
 
-/// Records every Real output of both slaves.
+/// Reads every Real output of both slaves into one row for a [`Record`].
 struct Recorder {
     plant_vrs: Vec<u32>,
     ctrl_vrs: Vec<u32>,
-    buf: Vec<f64>,
-    traj: Trajectory,
+    row: Vec<f64>,
 }
 
 impl Recorder {
-    fn new(plant: &dyn Slave, ctrl: &dyn Slave, rows: usize) -> Self {
+    /// The recorder and the recorded signals (every Real output of the plant, then of the
+    /// controller).
+    fn new(plant: &dyn Slave, ctrl: &dyn Slave) -> (Self, Vec<(Source, String)>) {
         let mut signals = Vec::new();
         let mut vrs = |s: &dyn Slave, source| {
             s.variables()
                 .outputs
                 .iter()
                 .map(|(name, vr)| {
-                    signals.push(Signal {
-                        source,
-                        name: name.clone(),
-                        values: Vec::with_capacity(rows),
-                    });
+                    signals.push((source, name.clone()));
                     *vr
                 })
                 .collect::<Vec<u32>>()
         };
         let plant_vrs = vrs(plant, Source::Plant);
         let ctrl_vrs = vrs(ctrl, Source::Controller);
-        let buf = vec![0.0; plant_vrs.len().max(ctrl_vrs.len())];
-        let traj = Trajectory {
-            t: Vec::with_capacity(rows),
-            signals,
-        };
-        Recorder {
+        let row = vec![0.0; plant_vrs.len() + ctrl_vrs.len()];
+        let rec = Recorder {
             plant_vrs,
             ctrl_vrs,
-            buf,
-            traj,
-        }
+            row,
+        };
+        (rec, signals)
     }
 
-    fn record<P: Slave, C: Slave>(&mut self, plant: &mut P, ctrl: &mut C, t: f64) -> Result<()> {
-        let np = self.plant_vrs.len();
-        let b = &mut self.buf[..np];
-        get(plant, &self.plant_vrs, b, t)?;
-        for (s, v) in self.traj.signals[..np].iter_mut().zip(b.iter()) {
-            s.values.push(*v);
-        }
-        let b = &mut self.buf[..self.ctrl_vrs.len()];
-        get(ctrl, &self.ctrl_vrs, b, t)?;
-        for (s, v) in self.traj.signals[np..].iter_mut().zip(b.iter()) {
-            s.values.push(*v);
-        }
-        self.traj.t.push(t);
-        Ok(())
+    fn record<P: Slave, C: Slave>(
+        &mut self,
+        plant: &mut P,
+        ctrl: &mut C,
+        t: f64,
+        out: &mut dyn Record,
+    ) -> Result<()> {
+        let (p, c) = self.row.split_at_mut(self.plant_vrs.len());
+        get(plant, &self.plant_vrs, p, t)?;
+        get(ctrl, &self.ctrl_vrs, c, t)?;
+        out.row(t, &self.row)
     }
 }
 
-/// Runs the closed loop from 0 to `opts.stop` (see the module doc for the exact order of calls).
+/// Runs the closed loop from 0 to `opts.stop` (see the module doc for the exact order of calls)
+/// and returns every row in memory.
 pub fn run<P: Slave, C: Slave>(
     plant: &mut P,
     ctrl: &mut C,
     opts: &SimOptions,
 ) -> Result<Trajectory> {
-    let ts = grid(opts.step, opts.stop)?;
-    let (ctrl_u, plant_u) = link(
-        (plant.label(), plant.variables()),
-        (ctrl.label(), ctrl.variables()),
-    )?;
-    let (plant_y, ctrl_y) = link(
-        (ctrl.label(), ctrl.variables()),
-        (plant.label(), plant.variables()),
-    )?;
-    let mut rec = Recorder::new(plant, ctrl, ts.len());
+    let mut traj = Trajectory::default();
+    run_into(plant, ctrl, opts, &mut traj)?;
+    Ok(traj)
+}
 
-    plant
-        .init(0.0, opts.stop)
-        .with_context(|| format!("{}: initialisation failed", plant.label()))?;
-    ctrl.init(0.0, opts.stop)
-        .with_context(|| format!("{}: initialisation failed", ctrl.label()))?;
-
-    let mut lp = Loop {
-        y: vec![0.0; plant_y.len()],
-        u: vec![0.0; ctrl_u.len()],
-        links: Links {
-            plant_y,
-            ctrl_y,
-            ctrl_u,
-            plant_u,
-        },
-        plant,
-        ctrl,
-    };
+/// [`run`], handing each row to `out` as it is recorded (nothing is kept here). Stops with an
+/// error at the next step after Ctrl-C or SIGTERM ([`crate::interrupt`]).
+pub fn run_into<P: Slave, C: Slave>(
+    plant: &mut P,
+    ctrl: &mut C,
+    opts: &SimOptions,
+    out: &mut dyn Record,
+) -> Result<()> {
+    let grid = Grid::new(opts.step, opts.stop)?;
+    let mut lp = Loop::new(plant, ctrl)?;
+    let (mut rec, signals) = Recorder::new(lp.plant, lp.ctrl);
+    out.begin(&signals, grid.steps() + 1)?;
+    lp.init(opts.stop)?;
     lp.plant_to_ctrl(0.0)?;
     lp.ctrl_to_plant(0.0)?;
-    rec.record(lp.plant, lp.ctrl, 0.0)?;
-
-    let mut progress = Progress::new(opts.progress, ts.len() - 1);
-    for k in 0..ts.len() - 1 {
-        let (t, t1) = (ts[k], ts[k + 1]);
-        let h = t1 - t;
-        match opts.coupling {
-            Coupling::GaussSeidel => {
-                step(lp.plant, t, h)?;
-                lp.plant_to_ctrl(t1)?;
-                step(lp.ctrl, t, h)?;
-                lp.ctrl_to_plant(t1)?;
-            }
-            Coupling::Jacobi => {
-                step(lp.plant, t, h)?;
-                step(lp.ctrl, t, h)?;
-                lp.plant_to_ctrl(t1)?;
-                lp.ctrl_to_plant(t1)?;
-            }
-        }
-        rec.record(lp.plant, lp.ctrl, t1)?;
+    rec.record(lp.plant, lp.ctrl, 0.0, out)?;
+    let mut progress = Progress::new(opts.progress, grid.steps());
+    for k in 0..grid.steps() {
+        let (t, t1) = (grid.t(k), grid.t(k + 1));
+        crate::interrupt::check(&format!("at t = {t}"))?;
+        lp.step(opts.coupling, t, t1)?;
+        rec.record(lp.plant, lp.ctrl, t1, out)?;
         progress.tick(k + 1);
     }
     drop(progress);
-
-    let t_end = *ts.last().unwrap();
-    lp.plant
-        .terminate()
-        .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.plant.label()))?;
-    lp.ctrl
-        .terminate()
-        .with_context(|| format!("{}: fmi2Terminate failed at t = {t_end}", lp.ctrl.label()))?;
-    Ok(rec.traj)
+    lp.terminate(grid.t(grid.steps()))
 }

@@ -5,6 +5,7 @@
 //! [`crate::commands::simulate`].
 
 pub mod csv;
+pub mod decimate;
 mod fmu_log;
 pub mod master;
 pub mod plot;
@@ -12,9 +13,10 @@ mod progress;
 pub mod slave;
 pub mod symbols;
 pub mod trajectory;
+pub mod unpack;
 
 pub use master::Slave;
-pub use trajectory::{Signal, Source, Trajectory};
+pub use trajectory::{LastRow, Record, Signal, Source, Trajectory};
 
 use anyhow::Result;
 use std::path::Path;
@@ -91,8 +93,21 @@ pub fn parse_override(s: &str) -> Result<(String, f64), String> {
 /// Co-simulates `controller` and `plant` (two FMI 2.0 co-simulation .fmu files) with the fixed-step
 /// master of [`master`] and returns one row per communication point.
 pub fn simulate(controller: &Path, plant: &Path, opts: &SimOptions) -> Result<Trajectory> {
+    let mut traj = Trajectory::default();
+    simulate_into(controller, plant, opts, &mut traj)?;
+    Ok(traj)
+}
+
+/// [`simulate`], handing each row to `out` as it is recorded: a run of any length in bounded
+/// memory when `out` streams (e.g. [`csv::CsvWriter`], [`decimate::Decimator`]).
+pub fn simulate_into(
+    controller: &Path,
+    plant: &Path,
+    opts: &SimOptions,
+    out: &mut dyn Record,
+) -> Result<()> {
     // Everything that can be checked without loading a binary is checked first.
-    master::grid(opts.step, opts.stop)?;
+    master::Grid::new(opts.step, opts.stop)?;
     let plant = slave::Fmu::open("plant", plant)?;
     let controller = slave::Fmu::open("controller", controller)?;
     master::check_links(
@@ -105,5 +120,5 @@ pub fn simulate(controller: &Path, plant: &Path, opts: &SimOptions) -> Result<Tr
     let mut ctrl_fmu = controller.instantiate()?;
     plant_fmu.set_start_values(&opts.overrides_plant)?;
     ctrl_fmu.set_start_values(&opts.overrides_controller)?;
-    master::run(&mut plant_fmu, &mut ctrl_fmu, opts)
+    master::run_into(&mut plant_fmu, &mut ctrl_fmu, opts, out)
 }

@@ -28,8 +28,8 @@ impl Fmu {
         if !path.is_file() {
             bail!("{label}: no such file");
         }
-        let import: Fmi2Import = fmi::import::from_path(path)
-            .map_err(|e| anyhow!("{label}: not a readable FMI 2.0 FMU: {e}"))?;
+        // Unpacked with size caps (the fmi crate's own from_path has none).
+        let import: Fmi2Import = super::unpack::import(&label, path)?;
         let md = import.model_description();
         if md.co_simulation.is_none() {
             bail!(

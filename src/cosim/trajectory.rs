@@ -89,3 +89,89 @@ pub fn index_of(name: &str, base: &str) -> Option<usize> {
     }
     inner.parse().ok().filter(|&i| i >= 1)
 }
+
+/// Where the master puts the recorded rows: kept in memory ([`Trajectory`]) or streamed
+/// ([`super::csv::CsvWriter`], [`super::decimate::Decimator`], [`LastRow`]); a pair records into
+/// both.
+pub trait Record {
+    /// Called once before row 0 with the recorded signals (every Real output of the plant, then
+    /// of the controller) and the number of rows to come.
+    fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> anyhow::Result<()>;
+    /// One row: `values[i]` is the value of signal `i` at `t`.
+    fn row(&mut self, t: f64, values: &[f64]) -> anyhow::Result<()>;
+}
+
+/// Rows reserved up front at most: a long run grows the vectors instead of reserving gigabytes.
+const RESERVE_ROWS: usize = 1 << 16;
+
+impl Record for Trajectory {
+    fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> anyhow::Result<()> {
+        let rows = rows.min(RESERVE_ROWS);
+        self.t = Vec::with_capacity(rows);
+        self.signals = signals
+            .iter()
+            .map(|(source, name)| Signal {
+                source: *source,
+                name: name.clone(),
+                values: Vec::with_capacity(rows),
+            })
+            .collect();
+        Ok(())
+    }
+
+    fn row(&mut self, t: f64, values: &[f64]) -> anyhow::Result<()> {
+        self.t.push(t);
+        for (s, v) in self.signals.iter_mut().zip(values) {
+            s.values.push(*v);
+        }
+        Ok(())
+    }
+}
+
+impl<A: Record, B: Record> Record for (A, B) {
+    fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> anyhow::Result<()> {
+        self.0.begin(signals, rows)?;
+        self.1.begin(signals, rows)
+    }
+
+    fn row(&mut self, t: f64, values: &[f64]) -> anyhow::Result<()> {
+        self.0.row(t, values)?;
+        self.1.row(t, values)
+    }
+}
+
+impl<R: Record + ?Sized> Record for &mut R {
+    fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> anyhow::Result<()> {
+        (**self).begin(signals, rows)
+    }
+
+    fn row(&mut self, t: f64, values: &[f64]) -> anyhow::Result<()> {
+        (**self).row(t, values)
+    }
+}
+
+/// Keeps only the last row (and counts the rows): for the summary of a streamed run.
+#[derive(Debug, Default)]
+pub struct LastRow {
+    /// Rows recorded so far.
+    pub rows: usize,
+    /// The last row as a one-row trajectory.
+    pub last: Trajectory,
+}
+
+impl Record for LastRow {
+    fn begin(&mut self, signals: &[(Source, String)], _rows: usize) -> anyhow::Result<()> {
+        self.last.begin(signals, 1)
+    }
+
+    fn row(&mut self, t: f64, values: &[f64]) -> anyhow::Result<()> {
+        self.rows += 1;
+        self.last.t.clear();
+        self.last.t.push(t);
+        for (s, v) in self.last.signals.iter_mut().zip(values) {
+            s.values.clear();
+            s.values.push(*v);
+        }
+        Ok(())
+    }
+}

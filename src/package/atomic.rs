@@ -38,6 +38,42 @@ pub fn check_output(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A file being written (streamed) to a temporary file next to its target; removed when
+/// dropped, unless [`FileSet::add`] takes it.
+pub struct Staged {
+    file: tempfile::NamedTempFile,
+    target: PathBuf,
+}
+
+impl Staged {
+    /// A new temporary file in the folder of `path` (unpredictable name, O_EXCL).
+    pub fn create(path: &Path) -> Result<Staged> {
+        let name = path
+            .file_name()
+            .with_context(|| format!("cannot write {}: not a file path", path.display()))?;
+        let prefix = format!(".{}.", name.to_string_lossy());
+        let file = tempfile::Builder::new()
+            .prefix(&prefix)
+            .suffix(".tmp")
+            .tempfile_in(folder_of(path))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(Staged {
+            file,
+            target: path.to_path_buf(),
+        })
+    }
+}
+
+impl Write for Staged {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
 /// Files written to temporary files, renamed into place together by [`FileSet::commit`];
 /// dropped without a commit, the temporary files are removed and nothing else changes.
 #[derive(Default)]
@@ -53,25 +89,24 @@ impl FileSet {
     /// Writes `bytes` to a new temporary file next to `path`; returns the temporary file's path
     /// (it holds the bytes until the commit, e.g. for reading an FMU back).
     pub fn stage(&mut self, path: &Path, bytes: &[u8]) -> Result<PathBuf> {
-        let name = path
-            .file_name()
-            .with_context(|| format!("cannot write {}: not a file path", path.display()))?;
-        let prefix = format!(".{}.", name.to_string_lossy());
-        let tmp = (|| -> std::io::Result<TempPath> {
-            let mut f = tempfile::Builder::new()
-                .prefix(&prefix)
-                .suffix(".tmp")
-                .tempfile_in(folder_of(path))?;
-            f.write_all(bytes)?;
-            f.as_file().sync_all()?;
-            Ok(f.into_temp_path())
-        })()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-        if path.is_dir() {
-            anyhow::bail!("cannot write {}: it is a directory", path.display());
+        let mut f = Staged::create(path)?;
+        f.write_all(bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        self.add(f)
+    }
+
+    /// Adds a file written through [`Staged`] to the set; returns its temporary path.
+    pub fn add(&mut self, file: Staged) -> Result<PathBuf> {
+        let Staged { file, target } = file;
+        file.as_file()
+            .sync_all()
+            .with_context(|| format!("cannot write {}", target.display()))?;
+        if target.is_dir() {
+            anyhow::bail!("cannot write {}: it is a directory", target.display());
         }
+        let tmp = file.into_temp_path();
         let at = tmp.to_path_buf();
-        self.staged.push((tmp, path.to_path_buf()));
+        self.staged.push((tmp, target));
         Ok(at)
     }
 
@@ -79,6 +114,8 @@ impl FileSet {
     /// restored from their backups (their previous contents) and every temporary file is
     /// removed.
     pub fn commit(self) -> Result<()> {
+        // Interrupted: the staged files are dropped (removed) and nothing is replaced.
+        crate::interrupt::check("before the output files were renamed into place")?;
         // (backup of the previous file or None, target) for the targets replaced so far.
         let mut done: Vec<(Option<TempPath>, PathBuf)> = Vec::new();
         let mut failure = None;

@@ -361,3 +361,33 @@ fn export_refuses_gains_its_certificate_does_not_prove() {
     one_error_line(&o, &["g1.json", "G1 is not the certified one"]);
     let _ = fs::remove_dir_all(d);
 }
+
+#[test]
+fn sigterm_during_fig1_leaves_no_file() {
+    let d = scratch("signal-fig1");
+    let tmp = d.join("tmp");
+    fs::create_dir_all(&tmp).unwrap();
+    let child = tsfmu(&d, &["fig1", "--out", "out", "--stop", "2000"])
+        .env("TMPDIR", &tmp)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the four staged files (design, plant, two controllers) and the unpacked FMUs.
+    let t0 = Instant::now();
+    while !(d.join("out").is_dir() && names(&d.join("out")).len() == 4 && names(&tmp).len() == 2) {
+        assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", names(&tmp));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let st = Command::new("kill")
+        .args(["-TERM".to_string(), child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = child.wait_with_output().unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert_eq!(names(&d.join("out")), Vec::<String>::new(), "{err}");
+    assert_eq!(names(&tmp), Vec::<String>::new(), "{err}");
+    let _ = fs::remove_dir_all(d);
+}

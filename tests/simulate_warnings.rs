@@ -19,8 +19,10 @@ fn export(tag: &str, design: Option<&Path>) -> (PathBuf, PathBuf) {
     let mut args: Vec<&std::ffi::OsStr> =
         vec!["export".as_ref(), "--out".as_ref(), dir.as_os_str()];
     if let Some(d) = design {
+        // The hand-made design of the h_max test has no certificate.
         args.push("--design".as_ref());
         args.push(d.as_os_str());
+        args.push("--allow-uncertified".as_ref());
     }
     let out = tsfmu(&args);
     assert!(
@@ -39,7 +41,7 @@ fn simulate(fmus: &(PathBuf, PathBuf), extra: &[&str]) -> Vec<String> {
         fmus.1.as_os_str(),
         "--quiet".as_ref(),
     ];
-    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     let out = tsfmu(&args);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{err}");

@@ -1,6 +1,7 @@
 //! `tsfmu design [MODEL.toml] [--out design.json] [--verify-gains]`.
 
-use crate::{atomic, load_model};
+use super::load_model;
+use crate::package::atomic;
 use anyhow::{bail, Result};
 use std::path::PathBuf;
 use ts_design::{Block22, BoundsChoice, DesignOptions, Reading};
@@ -81,6 +82,7 @@ impl DesignArgs {
 
 /// Design, print the report, write design.json; a failed design writes nothing and exits non-zero.
 pub fn run(args: &DesignArgs) -> Result<()> {
+    crate::interrupt::install()?;
     let model = load_model(args.model.as_ref())?;
     let design = ts_design::design(&model, &args.options())?;
     println!("{design}");

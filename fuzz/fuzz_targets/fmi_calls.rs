@@ -43,6 +43,24 @@ struct Run<M: Model> {
     foreign: [u64; 32],
 }
 
+/// The array as the value[] argument, or NULL when the case passes NULL arrays.
+fn out_or_null<T>(null: bool, v: &mut [T]) -> *mut T {
+    if null {
+        ptr::null_mut()
+    } else {
+        v.as_mut_ptr()
+    }
+}
+
+/// As `out_or_null`, for an input array.
+fn in_or_null<T>(null: bool, v: &[T]) -> *const T {
+    if null {
+        ptr::null()
+    } else {
+        v.as_ptr()
+    }
+}
+
 fn ok_or_error(s: fmi2Status, what: &str) {
     assert!(s != FATAL, "{what}: fmi2Fatal (a panic inside the FMU)");
 }
@@ -72,11 +90,7 @@ impl<M: Model> Run<M> {
         let n = u.int_in_range(0..=6usize)?;
         let vrs: Vec<u32> = (0..n).map(|_| vr(u)).collect::<Result<_>>()?;
         let null_arrays = u.ratio(1, 12)?;
-        let vp = if null_arrays {
-            ptr::null()
-        } else {
-            vrs.as_ptr()
-        };
+        let vp = in_or_null(null_arrays, &vrs);
         let nvr = if null_arrays {
             u.int_in_range(0..=3)?
         } else {
@@ -106,76 +120,22 @@ impl<M: Model> Run<M> {
                 2 => exit_initialization_mode::<M>(c),
                 3 => terminate::<M>(c),
                 4 => reset::<M>(c),
-                5 => get_real::<M>(
-                    c,
-                    vp,
-                    nvr,
-                    if null_arrays {
-                        ptr::null_mut()
-                    } else {
-                        reals.as_mut_ptr()
-                    },
-                ),
+                5 => get_real::<M>(c, vp, nvr, out_or_null(null_arrays, &mut reals)),
                 6 => {
                     for x in reals.iter_mut() {
                         *x = real(u)?;
                     }
-                    set_real::<M>(
-                        c,
-                        vp,
-                        nvr,
-                        if null_arrays {
-                            ptr::null()
-                        } else {
-                            reals.as_ptr()
-                        },
-                    )
+                    set_real::<M>(c, vp, nvr, in_or_null(null_arrays, &reals))
                 }
-                7 => get_integer::<M>(
-                    c,
-                    vp,
-                    nvr,
-                    if null_arrays {
-                        ptr::null_mut()
-                    } else {
-                        ints.as_mut_ptr()
-                    },
-                ),
+                7 => get_integer::<M>(c, vp, nvr, out_or_null(null_arrays, &mut ints)),
                 8 => {
                     for x in ints.iter_mut() {
                         *x = u.int_in_range(-3..=5)?;
                     }
-                    set_integer::<M>(
-                        c,
-                        vp,
-                        nvr,
-                        if null_arrays {
-                            ptr::null()
-                        } else {
-                            ints.as_ptr()
-                        },
-                    )
+                    set_integer::<M>(c, vp, nvr, in_or_null(null_arrays, &ints))
                 }
-                9 => get_boolean::<M>(
-                    c,
-                    vp,
-                    nvr,
-                    if null_arrays {
-                        ptr::null_mut()
-                    } else {
-                        ints.as_mut_ptr()
-                    },
-                ),
-                10 => set_boolean::<M>(
-                    c,
-                    vp,
-                    nvr,
-                    if null_arrays {
-                        ptr::null()
-                    } else {
-                        ints.as_ptr()
-                    },
-                ),
+                9 => get_boolean::<M>(c, vp, nvr, out_or_null(null_arrays, &mut ints)),
+                10 => set_boolean::<M>(c, vp, nvr, in_or_null(null_arrays, &ints)),
                 11 => {
                     let mut out: Vec<fmi2String> = vec![ptr::null(); n.max(1)];
                     get_string::<M>(c, vp, nvr, out.as_mut_ptr())

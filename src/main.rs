@@ -1,4 +1,5 @@
 //! The `tsfmu` command line: clap parses, [`tsfmu::commands`] does the work.
+#![forbid(unsafe_code)]
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -144,7 +144,7 @@ fn malformed_model_files_name_the_file_field_and_line() {
 #[test]
 fn an_infeasible_design_writes_no_design_file() {
     let d = scratch("infeasible");
-    // The controller LMIs (55)-(58) are infeasible for small lambda (NOTES.md).
+    // The controller LMIs (55)-(58) are infeasible for small lambda (docs/readings.md R15).
     let out = tsfmu()
         .current_dir(&d)
         .args(["design", "--lambda", "0.001", "--out", "design.json"])

@@ -4,7 +4,7 @@
 //! fields, then an FNV-1a 64 checksum of all preceding bytes; integers little-endian, f64 as bits.
 //! Anything truncated, corrupted, of another version or of another FMU is rejected with a reason.
 
-use crate::instance::{Clock, InstanceState};
+use crate::clock::Clock;
 use crate::mode::Mode;
 
 pub(crate) const MAGIC: &[u8; 8] = b"TSFMU2S\0";
@@ -180,63 +180,6 @@ impl Snapshot {
             boolean,
             extra,
         })
-    }
-}
-
-/// Every value of a state to be restored must be one the FMU could hold: what fmi2SetReal and
-/// fmi2SetInteger accept (finite, within [min, max]) and finite times, else the state is refused
-/// (NaN in a Real or a NaN/inf time must not get in through crafted state bytes).
-impl<M> InstanceState<M> {
-    pub(crate) fn check_snapshot(&self, s: &Snapshot) -> Result<(), String> {
-        let c = &s.clock;
-        for (what, x) in [
-            ("time", Some(c.time)),
-            ("start time", Some(c.start_time)),
-            ("last successful time", Some(c.last_successful_time)),
-            ("stop time", c.stop_time),
-            ("tolerance", c.tolerance),
-        ] {
-            if let Some(x) = x.filter(|x| !x.is_finite()) {
-                return Err(format!("its {what} is {x}, not a finite number"));
-            }
-        }
-        if let Some(stop) = c.stop_time.filter(|&stop| stop < c.start_time) {
-            return Err(format!(
-                "its stop time {stop} is before its start time {}",
-                c.start_time
-            ));
-        }
-        if let Some(tol) = c.tolerance.filter(|&t| t <= 0.0) {
-            return Err(format!("its tolerance {tol} is not > 0"));
-        }
-        let starts = self.start_values.real_values();
-        for (k, &x) in s.real.iter().enumerate() {
-            let (lo, hi) = self.real_range[k];
-            let name = &self.real_meta[k].name;
-            // A non-finite start value (e.g. a limit of +inf meaning "none") is the model's own,
-            // not something fmi2SetReal could have put there: it may come back as it was.
-            if !x.is_finite() && x.to_bits() == starts.get(k).map_or(0, |s| s.to_bits()) {
-                continue;
-            }
-            if !x.is_finite() {
-                return Err(format!("Real {name} is {x}, not a finite number"));
-            }
-            if x < lo || x > hi {
-                return Err(format!(
-                    "Real {name} = {x} is outside [min, max] = [{lo}, {hi}]"
-                ));
-            }
-        }
-        for (k, &x) in s.integer.iter().enumerate() {
-            let (lo, hi) = self.integer_range[k];
-            if x < lo || x > hi {
-                let name = &self.integer_meta[k].name;
-                return Err(format!(
-                    "Integer {name} = {x} is outside [min, max] = [{lo}, {hi}]"
-                ));
-            }
-        }
-        Ok(())
     }
 }
 

@@ -2,8 +2,9 @@
 //! ([`InstanceState`]), and the registry of live instances that turns a component pointer back
 //! into an instance without reading through it.
 
+use crate::clock::Clock;
+use crate::fail::{model_failed, Fail};
 use crate::fmustate::Snapshot;
-use crate::guard::{model_failed, Fail};
 use crate::host::Host;
 use crate::mode::Mode;
 use crate::values::Values;
@@ -52,34 +53,6 @@ impl VarMeta {
 
 /// Inclusive range of a Real or Integer; unbounded where the table gives no min/max.
 pub(crate) type Range<T> = (T, T);
-
-/// Where an instance is in its experiment, besides its mode and values: what fmi2SetupExperiment,
-/// fmi2DoStep and the lazy evaluation change, and what an FMU state saves with the values.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Clock {
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub tolerance: Option<f64>,
-    pub last_successful_time: f64,
-    /// Inputs or parameters changed since outputs were last calculated.
-    pub dirty: bool,
-    /// fmi2Terminated as fmi2GetBooleanStatus reports it.
-    pub terminated: bool,
-}
-
-impl Clock {
-    /// After fmi2Instantiate and fmi2Reset: no experiment, nothing calculated yet.
-    pub const START: Clock = Clock {
-        time: 0.0,
-        start_time: 0.0,
-        stop_time: None,
-        tolerance: None,
-        last_successful_time: 0.0,
-        dirty: true,
-        terminated: false,
-    };
-}
 
 /// Everything of one instance that calls change; behind the instance's lock.
 pub(crate) struct InstanceState<M> {
@@ -213,7 +186,7 @@ impl<M: Model> InstanceState<M> {
     /// them matches the restored values.
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), Fail> {
         if s.mode.bit() & crate::mode::allowed::FMU_STATE == 0 {
-            return Err(crate::guard::bad(format!(
+            return Err(crate::fail::bad(format!(
                 "the FMU state is in state {:?}, which cannot be restored",
                 s.mode
             )));
@@ -307,5 +280,62 @@ impl<M: Model> Instance<M> {
             removed
         };
         drop(removed); // outside the registry's lock: the model's drop may take time
+    }
+}
+
+/// Every value of a state to be restored must be one the FMU could hold: what fmi2SetReal and
+/// fmi2SetInteger accept (finite, within [min, max]) and finite times, else the state is refused
+/// (NaN in a Real or a NaN/inf time must not get in through crafted state bytes).
+impl<M> InstanceState<M> {
+    pub(crate) fn check_snapshot(&self, s: &Snapshot) -> Result<(), String> {
+        let c = &s.clock;
+        for (what, x) in [
+            ("time", Some(c.time)),
+            ("start time", Some(c.start_time)),
+            ("last successful time", Some(c.last_successful_time)),
+            ("stop time", c.stop_time),
+            ("tolerance", c.tolerance),
+        ] {
+            if let Some(x) = x.filter(|x| !x.is_finite()) {
+                return Err(format!("its {what} is {x}, not a finite number"));
+            }
+        }
+        if let Some(stop) = c.stop_time.filter(|&stop| stop < c.start_time) {
+            return Err(format!(
+                "its stop time {stop} is before its start time {}",
+                c.start_time
+            ));
+        }
+        if let Some(tol) = c.tolerance.filter(|&t| t <= 0.0) {
+            return Err(format!("its tolerance {tol} is not > 0"));
+        }
+        let starts = self.start_values.real_values();
+        for (k, &x) in s.real.iter().enumerate() {
+            let (lo, hi) = self.real_range[k];
+            let name = &self.real_meta[k].name;
+            // A non-finite start value (e.g. a limit of +inf meaning "none") is the model's own,
+            // not something fmi2SetReal could have put there: it may come back as it was.
+            if !x.is_finite() && x.to_bits() == starts.get(k).map_or(0, |s| s.to_bits()) {
+                continue;
+            }
+            if !x.is_finite() {
+                return Err(format!("Real {name} is {x}, not a finite number"));
+            }
+            if x < lo || x > hi {
+                return Err(format!(
+                    "Real {name} = {x} is outside [min, max] = [{lo}, {hi}]"
+                ));
+            }
+        }
+        for (k, &x) in s.integer.iter().enumerate() {
+            let (lo, hi) = self.integer_range[k];
+            if x < lo || x > hi {
+                let name = &self.integer_meta[k].name;
+                return Err(format!(
+                    "Integer {name} = {x} is outside [min, max] = [{lo}, {hi}]"
+                ));
+            }
+        }
+        Ok(())
     }
 }

@@ -17,7 +17,9 @@
 //! See README.md for what each misuse returns. Only this crate of the workspace has `unsafe`.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+mod clock;
 mod export;
+mod fail;
 mod fmustate;
 mod guard;
 mod host;

@@ -2,8 +2,9 @@
 //! instance's set of live states vouches for, and their byte form.
 
 use super::non_null;
+use crate::fail::{bad, CallResult, Fail};
 use crate::fmustate::Snapshot;
-use crate::guard::{bad, call, CallResult, Fail};
+use crate::guard::call;
 use crate::instance::InstanceState;
 use crate::mode::allowed;
 use crate::status::Status;

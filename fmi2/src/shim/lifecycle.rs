@@ -1,6 +1,7 @@
 //! Creation, destruction and the initialization phase (FMI 2.0 sections 2.1.5, 2.1.6, 4.2.1).
 
-use crate::guard::{bad, call, panic_text};
+use crate::fail::{bad, panic_text};
+use crate::guard::call;
 use crate::host::{call_logger, Host};
 use crate::instance::{Instance, InstanceState};
 use crate::mode::{allowed, Mode};

@@ -35,7 +35,7 @@ pub use step::*;
 pub use unsupported::*;
 pub use variables::*;
 
-use crate::guard::{bad, Fail};
+use crate::fail::{bad, Fail};
 
 /// Refuses a NULL pointer argument, naming it.
 fn non_null<T>(p: *const T, what: &str) -> Result<(), Fail> {

@@ -2,7 +2,8 @@
 //! provided; every other kind is fmi2Discard.
 
 use super::non_null;
-use crate::guard::{call, CallResult, Fail};
+use crate::fail::{CallResult, Fail};
+use crate::guard::call;
 use crate::mode::allowed;
 use crate::status::Status;
 use crate::{sys, Model};

@@ -1,6 +1,7 @@
 //! Advancing time (FMI 2.0 section 4.2.2).
 
-use crate::guard::{bad, call, model_failed};
+use crate::fail::{bad, model_failed};
+use crate::guard::call;
 use crate::mode::{allowed, Mode};
 use crate::status::Status;
 use crate::{sys, Model, StepOutcome};

@@ -1,7 +1,8 @@
 //! What these FMUs do not provide (FMI 2.0 sections 2.1.9 and 4.2.1): each call is refused with
 //! fmi2Error and names the capability flag of modelDescription.xml that says so.
 
-use crate::guard::{bad, call};
+use crate::fail::bad;
+use crate::guard::call;
 use crate::mode::allowed;
 use crate::{sys, Model};
 

@@ -2,7 +2,8 @@
 //! reference and value checked first against the variable table.
 
 use super::non_null;
-use crate::guard::{bad, call, CallResult};
+use crate::fail::{bad, CallResult};
+use crate::guard::call;
 use crate::instance::{InstanceState, VarMeta};
 use crate::mode::{allowed, Mode};
 use crate::status::Status;

@@ -3,9 +3,7 @@
 //! (`ts_model::runtime::closed_loop::simulate`) and converges, also with Gauss-Seidel coupling;
 //! the three_state FMUs instantiate, initialise and step. Prints the cost of a controller doStep.
 
-mod export_common;
-
-use export_common::*;
+use crate::common::*;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::Fmi2Res;

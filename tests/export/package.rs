@@ -2,9 +2,7 @@
 //! with the fmi importer, the three_state example, refused designs and output folders, and the
 //! symbols and libraries of the shipped binaries.
 
-mod export_common;
-
-use export_common::*;
+use crate::common::*;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::Causality;
 use fmi::traits::FmiImport;

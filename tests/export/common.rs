@@ -1,5 +1,4 @@
 //! Helpers of the export tests: run the `tsfmu` binary, read .fmu archives.
-#![allow(dead_code)]
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

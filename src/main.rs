@@ -9,6 +9,7 @@ mod fig1;
 mod fmu_archive;
 mod simulate;
 mod ssp;
+mod sweep;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ enum Command {
     Fig1(fig1::Fig1Args),
     /// Export the controller and plant as FMI 2.0 co-simulation FMUs (controller.fmu, plant.fmu).
     Export(export::ExportArgs),
+    /// Many co-simulations over varied parameters and start values, on all cores (docs/sweeps.md).
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,11 +51,16 @@ fn main() -> ExitCode {
         Command::Export(args) => export::run(&args),
         Command::Simulate(args) => simulate::run_cli(&args),
         Command::Fig1(args) => fig1::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("tsfmu: error: {e:#}");
+            // A bad sweep spec is a usage error, like a bad argument (clap exits 2 too).
+            if e.downcast_ref::<sweep::SpecError>().is_some() {
+                return ExitCode::from(2);
+            }
             ExitCode::FAILURE
         }
     }

@@ -6,7 +6,7 @@
 pub mod cli;
 pub mod csv;
 pub mod fmu;
-mod fmu_log;
+pub(crate) mod fmu_log;
 pub mod master;
 pub mod plot;
 mod progress;

@@ -30,7 +30,7 @@ pub fn size(rows: usize) -> (u32, u32) {
 }
 
 /// plotters' ab_glyph text needs a font registered at runtime, once.
-fn ensure_font() -> Result<()> {
+pub(crate) fn ensure_font() -> Result<()> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let path = std::env::var("TSFMU_FONT").unwrap_or_else(|_| DEFAULT_FONT.to_string());
@@ -328,7 +328,7 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
     encode_png(&rgb, w, h)
 }
 
-fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+pub(crate) fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);

@@ -1,0 +1,364 @@
+"""What runs on a Dask worker: a chunk of scenarios on FMUs received as bytes.
+
+The calls are those of tsfmu's built-in master (src/simulate/master.rs) and of the sweep's slave
+(src/sweep/slave.rs, run.rs), call for call, and the metrics those of src/sweep/metrics.rs, operation
+for operation, so that each row equals the one `tsfmu sweep` writes. Keep them in sync.
+"""
+import ctypes
+import hashlib
+import io
+import math
+import os
+import tempfile
+import time
+import zipfile
+from collections import deque
+
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
+                       fmi2ValueReference)
+
+STATUS = {2: "discarded", 3: "error", 4: "fatal", 5: "pending"}
+KEEP = 4  # messages kept per instance (src/simulate/fmu_log.rs)
+
+# Per worker process: the FMUs unpacked once, by the SHA-256 of their bytes.
+_UNPACKED = {}
+
+
+def fmt(x):
+    """Rust's `{:?}` of an f64: Python's shortest repr with the exponent written as Rust does."""
+    if x != x:
+        return "NaN"
+    if x == math.inf:
+        return "inf"
+    if x == -math.inf:
+        return "-inf"
+    r = repr(float(x))
+    if "e" in r:
+        m, e = r.split("e")
+        return f"{m}e{int(e)}"
+    return r
+
+
+def quote(s):
+    """A CSV field as src/sweep/table.rs writes it: quoted only when it must be."""
+    if any(c in s for c in ',"\n\r'):
+        return '"' + s.replace('"', '""') + '"'
+    return s
+
+
+def unpack(data):
+    key = hashlib.sha256(data).hexdigest()
+    if key not in _UNPACKED:
+        d = tempfile.mkdtemp(prefix="tsfmu-dask-")
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            z.extractall(d)
+        _UNPACKED[key] = (d, read_model_description(d))
+    return _UNPACKED[key]
+
+
+class Failed(Exception):
+    def __init__(self, status, message):
+        super().__init__(message)
+        self.status, self.message = status, message
+
+
+class Slave:
+    """One instance, as src/sweep/slave.rs's SweepSlave: resets between runs, keeps the first failure."""
+
+    _count = 0
+
+    def __init__(self, data, role):
+        self.role = role
+        self.dir, md = unpack(data)
+        self.vars = {v.name: v for v in md.modelVariables}
+        reals = [v for v in md.modelVariables if v.type == "Real"]
+        self.inputs = [(v.name, v.valueReference) for v in reals if v.causality == "input"]
+        self.outputs = [(v.name, v.valueReference) for v in reals if v.causality == "output"]
+        Slave._count += 1
+        name = f"sweep-{role}-{os.getpid()}-{Slave._count}"
+        self.log = deque(maxlen=KEEP)
+
+        def logger(env, inst, status, category, message):
+            self.log.append(message.decode("utf-8", "replace"))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(ctypes.byref(cb))
+        self._keep = (cb, logger)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(visible=False, callbacks=cb, loggingOn=True)
+        self.fresh = True
+
+    def said(self):
+        msgs = [m.replace("\n", " ").replace("\r", " ") for m in self.log]
+        self.log.clear()
+        return ": " + " | ".join(msgs) if msgs else ""
+
+    def call(self, function, f, *args, t=None):
+        try:
+            res = f(*args)
+        except FMICallException as e:
+            at = f" at t = {fmt(t)}" if t is not None else ""
+            status = STATUS.get(e.status, "error")
+            raise Failed(status, f"{self.role}: {function} returned {status}{at}{self.said()}") from None
+        if res == 1:  # fmi2Warning: passes; what it logged is dropped
+            self.log.clear()
+        return res
+
+    def prepare(self):
+        self.log.clear()
+        if not self.fresh:
+            self.call("fmi2Reset", self.fmu.fmi2Reset, self.fmu.component)
+        self.fresh = False
+
+    def set_value(self, name, v):
+        var = self.vars[name]
+        vr = (fmi2ValueReference * 1)(var.valueReference)
+        if var.type in ("Integer", "Enumeration"):
+            self.call("fmi2SetInteger", self.fmu.fmi2SetInteger, self.fmu.component, vr, 1,
+                      (fmi2Integer * 1)(int(v)))
+        elif var.type == "Boolean":
+            self.call("fmi2SetBoolean", self.fmu.fmi2SetBoolean, self.fmu.component, vr, 1,
+                      (fmi2Boolean * 1)(1 if v != 0.0 else 0))
+        else:
+            self.call("fmi2SetReal", self.fmu.fmi2SetReal, self.fmu.component, vr, 1, (fmi2Real * 1)(v))
+
+    def init(self, stop):
+        c = self.fmu.component
+        self.call("fmi2SetupExperiment", self.fmu.fmi2SetupExperiment, c, 0, 0.0, 0.0, 1, stop)
+        self.call("fmi2EnterInitializationMode", self.fmu.fmi2EnterInitializationMode, c)
+        self.call("fmi2ExitInitializationMode", self.fmu.fmi2ExitInitializationMode, c)
+
+    def get(self, vrs, buf):
+        self.call("fmi2GetReal", self.fmu.fmi2GetReal, self.fmu.component, vrs, len(vrs), buf)
+        return buf
+
+    def set(self, vrs, buf):
+        self.call("fmi2SetReal", self.fmu.fmi2SetReal, self.fmu.component, vrs, len(vrs), buf)
+
+    def step(self, t, h):
+        self.call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, fmi2True, t=t)
+
+    def terminate(self):
+        self.call("fmi2Terminate", self.fmu.fmi2Terminate, self.fmu.component)
+
+    def free(self):
+        try:
+            self.fmu.fmi2FreeInstance(self.fmu.component)
+            self.fmu.freeLibrary()
+        except Exception:
+            pass
+
+
+_libc = ctypes.CDLL(None)
+_libc.calloc.restype = ctypes.c_void_p
+_libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_libc.free.argtypes = [ctypes.c_void_p]
+
+
+def _calloc(n, size):
+    return _libc.calloc(n, size)
+
+
+def _free(p):
+    _libc.free(p)
+
+
+def grid(step, stop):
+    """src/simulate/master.rs grid: t_k = k h, N = ceil(stop / h) within 1e-9, t_N = stop."""
+    q = stop / step
+    n = round(q) if abs(q - round(q)) <= 1e-9 * max(q, 1.0) else math.ceil(q)
+    n = max(int(n), 1)
+    return [stop if k == n else k * step for k in range(n + 1)]
+
+
+def links(to, frm):
+    outs = dict(frm.outputs)
+    src = [outs[name] for name, _ in to.inputs]
+    dst = [vr for _, vr in to.inputs]
+    return src, dst
+
+
+def _arr(vrs):
+    return (fmi2ValueReference * len(vrs))(*vrs)
+
+
+def master_run(plant, ctrl, step, stop, jacobi):
+    """src/simulate/master.rs run: the same calls in the same order; returns (t, outputs by name)."""
+    ts = grid(step, stop)
+    ctrl_u, plant_u = links(plant, ctrl)
+    plant_y, ctrl_y = links(ctrl, plant)
+    plant_y, ctrl_y, ctrl_u, plant_u = map(_arr, (plant_y, ctrl_y, ctrl_u, plant_u))
+    y = (fmi2Real * len(plant_y))()
+    u = (fmi2Real * len(ctrl_u))()
+    p_out = _arr([vr for _, vr in plant.outputs])
+    c_out = _arr([vr for _, vr in ctrl.outputs])
+    pb = (fmi2Real * len(p_out))()
+    cb = (fmi2Real * len(c_out))()
+    rows = []
+    plant.init(stop)
+    ctrl.init(stop)
+
+    def p2c():
+        ctrl.set(ctrl_y, plant.get(plant_y, y))
+
+    def c2p():
+        plant.set(plant_u, ctrl.get(ctrl_u, u))
+
+    def record():
+        rows.append(list(plant.get(p_out, pb)) + list(ctrl.get(c_out, cb)))
+
+    p2c()
+    c2p()
+    record()
+    for k in range(len(ts) - 1):
+        t, t1 = ts[k], ts[k + 1]
+        h = t1 - t
+        if jacobi:
+            plant.step(t, h)
+            ctrl.step(t, h)
+            p2c()
+            c2p()
+        else:
+            plant.step(t, h)
+            p2c()
+            ctrl.step(t, h)
+            c2p()
+        record()
+    plant.terminate()
+    ctrl.terminate()
+    names = [("plant", n) for n, _ in plant.outputs] + [("controller", n) for n, _ in ctrl.outputs]
+    return ts, names, rows
+
+
+def _family(names, rows, source, base):
+    """src/simulate/trajectory.rs family: base[i] of source, sorted by i."""
+    found = []
+    for j, (src, name) in enumerate(names):
+        if src != source or not name.startswith(base + "[") or not name.endswith("]"):
+            continue
+        inner = name[len(base) + 1:-1]
+        if inner.isdigit() and int(inner) >= 1:
+            found.append((int(inner), j))
+    found.sort()
+    return [[r[j] for r in rows] for _, j in found]
+
+
+def _norm(vals):
+    s = 0.0
+    for v in vals:
+        s += v * v
+    return math.sqrt(s)
+
+
+def _entry_time(t, within):
+    n = len(t)
+    for k in range(n - 1, -1, -1):
+        if not within(k):
+            return None if k + 1 == n else t[k + 1]
+    return t[0]
+
+
+def metrics(ts, names, rows, m):
+    """src/sweep/metrics.rs compute, operation for operation."""
+    x = _family(names, rows, "plant", "x")
+    xh = _family(names, rows, "controller", "x_hat")
+    u = _family(names, rows, "controller", "u")
+    ey = _family(names, rows, "controller", "e_y")
+    n = len(ts)
+    xn = [_norm(v[k] for v in x) for k in range(n)]
+    x_final = xn[n - 1]
+    band = m["settling_band"] * xn[0]
+    max_u = 0.0
+    max_e = 0.0
+    for k in range(n):
+        for v in u:
+            a = abs(v[k])
+            if a > max_u:
+                max_u = a
+        if len(xh) == len(x):
+            e = _norm(a[k] - b[k] for a, b in zip(x, xh))
+            if e > max_e:
+                max_e = e
+    stol = m["sliding_tolerance"]
+    sliding = None if not ey else _entry_time(ts, lambda k: _norm(v[k] for v in ey) <= stol)
+    region = m["region"]
+
+    def left(fam):
+        if region is None or len(region) != len(fam):
+            return None
+        return any(not (lo <= v[k] <= hi) for k in range(n) for v, (lo, hi) in zip(fam, region))
+
+    settling = _entry_time(ts, lambda k: xn[k] <= band)
+    opt = lambda v: "" if v is None else fmt(v)  # noqa: E731
+    flag = lambda v: "" if v is None else ("true" if v else "false")  # noqa: E731
+    return [
+        "true" if x_final <= m["tolerance"] else "false", fmt(x_final), opt(settling), fmt(max_u), fmt(max_e),
+        opt(sliding), flag(left(x)), flag(left(xh)),
+    ]
+
+
+N_METRICS = 8
+
+
+def run_chunk(fmus, plan, scenarios):
+    """Runs `scenarios` ([id, variant, v1, ...] rows of plan.json) and returns (rows, seconds):
+    the table's lines, as src/sweep/table.rs writes them, and the time spent in this task."""
+    started = time.perf_counter()
+    labels = [c["label"] for c in plan["controllers"]]
+    several = len(labels) > 1
+    jacobi = plan["coupling"] == "jacobi"
+    vary = plan["vary"]
+    plant = None
+    ctrls = {}
+    out = []
+    try:
+        for sc in scenarios:
+            sid, variant, values = sc[0], sc[1], sc[2:]
+            fields = [str(sid)] + ([labels[variant]] if several else []) + [fmt(v) for v in values]
+            try:
+                if plant is None:
+                    plant = Slave(fmus["plant"], "plant")
+                if variant not in ctrls:
+                    ctrls[variant] = Slave(fmus["controllers"][variant], "controller")
+                ctrl = ctrls[variant]
+                plant.prepare()
+                ctrl.prepare()
+                for name, v in plan["set"]["plant"]:
+                    plant.set_value(name, v)
+                for entry, v in zip(vary, values):
+                    if entry["fmu"] == "plant":
+                        plant.set_value(entry["name"], v)
+                for name, v in plan["set"]["controller"]:
+                    ctrl.set_value(name, v)
+                for entry, v in zip(vary, values):
+                    if entry["fmu"] == "controller":
+                        ctrl.set_value(entry["name"], v)
+                ts, names, rows = master_run(plant, ctrl, plan["step"], plan["stop"], jacobi)
+                fields += ["ok"] + metrics(ts, names, rows, plan["metrics"]) + [""]
+            except Failed as f:
+                fields += [f.status] + [""] * N_METRICS + [f.message]
+                # A failed instance is not reused (src/sweep/run.rs).
+                if plant is not None:
+                    plant.free()
+                plant = None
+                if variant in ctrls:
+                    ctrls.pop(variant).free()
+            out.append(",".join(quote(s) for s in fields) + "\n")
+    finally:
+        for s in [plant, *ctrls.values()]:
+            if s is not None:
+                s.free()
+    return out, time.perf_counter() - started
+
+
+def noop(x):
+    """An empty task, to measure Dask's per-task overhead."""
+    return x

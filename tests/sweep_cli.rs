@@ -1,0 +1,225 @@
+//! `tsfmu sweep`: a bad spec is refused before any run (exit 2, one line naming the field); a small
+//! sweep gives the same table at 1 and 2 threads and after an interruption; a run the plant
+//! discards is a row with its status and reason.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tsfmu() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tsfmu"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tsfmu-sweep-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> Output {
+    tsfmu()
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "tsfmu sweep failed: {}\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+/// A 1.5 s sweep of 8 runs with the published gains; `extra` is appended to the spec.
+fn small_spec(dir: &Path, extra: &str) -> PathBuf {
+    let text = format!(
+        "[export]\ngains = [\"published\"]\n[run]\nstep = 1e-3\nstop = 1.5\n\
+         [[vary]]\nfmu = \"plant\"\nname = \"x0[1]\"\nvalues = [0.5, 1.5]\n\
+         [[vary]]\nfmu = \"controller\"\nname = \"alpha\"\nvalues = [8.0, 16.0]\n\
+         [[vary]]\nfmu = \"plant\"\nname = \"c\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1.0\n\
+         [sampling]\nmethod = \"grid\"\nseed = 5\n{extra}"
+    );
+    let p = dir.join("spec.toml");
+    fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn same_table_at_one_and_two_threads_and_after_resume() {
+    let d = scratch("threads");
+    let spec = small_spec(
+        &d,
+        "[[vary]]\nfmu = \"plant\"\nname = \"x0[2]\"\nvalues = [-1.0, 0.5]\n",
+    );
+    let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
+    ok(&sweep(&spec, &a, &["--threads", "1"]));
+    ok(&sweep(&spec, &b, &["--threads", "2"]));
+    let ta = fs::read_to_string(a.join("results.csv")).unwrap();
+    assert_eq!(ta, fs::read_to_string(b.join("results.csv")).unwrap());
+    let lines: Vec<&str> = ta.lines().collect();
+    assert_eq!(lines.len(), 17, "{ta}");
+    assert!(lines[0]
+        .starts_with("scenario,plant.x0[1],controller.alpha,plant.c,plant.x0[2],status,converged"));
+    assert!(lines[1..].iter().all(|l| l.contains(",ok,")), "{ta}");
+    // The draws of c differ between scenarios.
+    let c_of = |l: &str| l.split(',').nth(3).unwrap().to_string();
+    assert_ne!(c_of(lines[1]), c_of(lines[2]));
+    for f in ["summary.json", "success_map.png", "histograms.png"] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+
+    // Interrupted after 5 runs (and a torn last line), then resumed: the same table.
+    let o = sweep(&spec, &c, &["--threads", "2", "--limit", "5"]);
+    ok(&o);
+    assert!(!c.join("results.csv").exists());
+    let partial = c.join("results.partial.csv");
+    let mut text = fs::read_to_string(&partial).unwrap();
+    assert_eq!(text.lines().count(), 6);
+    text.push_str("7,1.5,16.0,0.1");
+    fs::write(&partial, text).unwrap();
+    let o = sweep(&spec, &c, &["--threads", "1"]);
+    ok(&o);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("11 run now"), "{said}");
+    assert_eq!(ta, fs::read_to_string(c.join("results.csv")).unwrap());
+    assert!(!partial.exists());
+    // A finished sweep run again runs nothing and keeps the table.
+    let o = sweep(&spec, &c, &[]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 run now"));
+    assert_eq!(ta, fs::read_to_string(c.join("results.csv")).unwrap());
+    let _ = fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_discarded_run_is_a_row_with_its_reason() {
+    let d = scratch("discard");
+    // x0[2] = 1e308: the plant's first RK4 step leaves the finite range (fmi2Discard).
+    let spec = small_spec(
+        &d,
+        "[[vary]]\nfmu = \"plant\"\nname = \"x0[2]\"\nvalues = [0.5, 1e308]\n",
+    );
+    let out = d.join("out");
+    ok(&sweep(&spec, &out, &["--threads", "2"]));
+    let t = fs::read_to_string(out.join("results.csv")).unwrap();
+    let rows: Vec<&str> = t.lines().skip(1).collect();
+    assert_eq!(rows.len(), 16);
+    for r in &rows {
+        let big = r.contains(",1e308,");
+        if big {
+            assert!(
+                r.contains(",discarded,") || r.contains(",error,"),
+                "a run from x0[2] = 1e308 must fail: {r}"
+            );
+            assert!(
+                r.contains("fmi2"),
+                "the row names the call that failed: {r}"
+            );
+        } else {
+            assert!(r.contains(",ok,"), "{r}");
+        }
+    }
+    let summary = fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"ok\": 8"), "{summary}");
+    let _ = fs::remove_dir_all(&d);
+}
+
+/// Each bad spec: exit 2, one stderr line naming the field, no table.
+#[test]
+fn bad_specs_are_refused_before_any_run() {
+    let d = scratch("bad");
+    let base = "[export]\ngains = [\"published\"]\n[run]\nstop = 0.1\n";
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "unknown variable",
+            "[[vary]]\nfmu = \"plant\"\nname = \"x0[3]\"\nvalues = [1.0]\n",
+            "vary[1] (plant.x0[3])",
+        ),
+        (
+            "not settable",
+            "[[vary]]\nfmu = \"controller\"\nname = \"u[1]\"\nvalues = [1.0]\n",
+            "cannot set start value of `u[1]`",
+        ),
+        (
+            "empty range",
+            "[[vary]]\nfmu = \"plant\"\nname = \"c\"\nrange = [1.0, 0.0]\npoints = 3\n",
+            "vary[1].range: is empty",
+        ),
+        (
+            "normal with negative std",
+            "[[vary]]\nfmu = \"plant\"\nname = \"c\"\ndistribution = \"normal\"\nmean = 0.5\nstd = -1.0\n",
+            "vary[1].std: must be positive",
+        ),
+        (
+            "log-uniform through zero",
+            "[[vary]]\nfmu = \"plant\"\nname = \"c\"\ndistribution = \"log-uniform\"\nlow = 0.0\nhigh = 1.0\n",
+            "vary[1].low: must be positive",
+        ),
+        (
+            "unknown distribution",
+            "[[vary]]\nfmu = \"plant\"\nname = \"c\"\ndistribution = \"cauchy\"\nlow = 0.0\nhigh = 1.0\n",
+            "vary[1].distribution: unknown distribution `cauchy`",
+        ),
+        (
+            "unknown FMU",
+            "[[vary]]\nfmu = \"observer\"\nname = \"c\"\nvalues = [1.0]\n",
+            "vary[1].fmu: unknown FMU `observer`",
+        ),
+        (
+            "integer not whole",
+            "[[vary]]\nfmu = \"controller\"\nname = \"injection\"\nvalues = [1.5]\n",
+            "vary[1] (controller.injection)",
+        ),
+        (
+            "fixed value unknown",
+            "[set.plant]\nfoo = 1.0\n",
+            "set.plant.foo",
+        ),
+        (
+            "unknown field",
+            "[sampling]\nmethod = \"grid\"\nseeds = 3\n",
+            "unknown field `seeds`",
+        ),
+        (
+            "random without samples",
+            "[sampling]\nmethod = \"random\"\n",
+            "sampling.samples: missing",
+        ),
+    ];
+    for (what, extra, field) in cases {
+        let spec = d.join("bad.toml");
+        fs::write(&spec, format!("{base}{extra}")).unwrap();
+        let out = d.join("out");
+        let o = sweep(&spec, &out, &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert_eq!(err.lines().count(), 1, "{what}: one line, got {err}");
+        assert!(err.contains(field), "{what}: `{field}` not in {err}");
+        assert!(err.contains("bad.toml"), "{what}: the file is named: {err}");
+        assert!(!out.join("results.csv").exists() && !out.join("results.partial.csv").exists());
+    }
+    let _ = fs::remove_dir_all(&d);
+}
+
+#[test]
+fn plan_only_writes_the_plan_and_runs_nothing() {
+    let d = scratch("plan");
+    let spec = small_spec(&d, "");
+    let out = d.join("out");
+    ok(&sweep(&spec, &out, &["--plan-only"]));
+    let plan: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["scenarios"].as_array().unwrap().len(), 8);
+    assert_eq!(plan["header"][0], "scenario");
+    assert!(Path::new(plan["plant"].as_str().unwrap()).is_file());
+    assert!(!out.join("results.csv").exists());
+    let _ = fs::remove_dir_all(&d);
+}

@@ -17,6 +17,23 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// The files under `dir` (none if it does not exist).
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let Ok(rd) = fs::read_dir(dir) else {
+        return out;
+    };
+    for e in rd {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
 fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> Output {
     tsfmu()
         .arg("sweep")
@@ -65,7 +82,7 @@ fn same_table_at_one_and_two_threads_and_after_resume() {
     let ta = fs::read_to_string(a.join("results.csv")).unwrap();
     assert_eq!(ta, fs::read_to_string(b.join("results.csv")).unwrap());
     let lines: Vec<&str> = ta.lines().collect();
-    assert_eq!(lines.len(), 17, "{ta}");
+    assert_eq!(lines.len(), 9, "{ta}");
     assert!(lines[0]
         .starts_with("scenario,plant.x0[1],controller.alpha,plant.c,plant.x0[2],status,converged"));
     assert!(lines[1..].iter().all(|l| l.contains(",ok,")), "{ta}");
@@ -88,7 +105,7 @@ fn same_table_at_one_and_two_threads_and_after_resume() {
     let o = sweep(&spec, &c, &["--threads", "1"]);
     ok(&o);
     let said = String::from_utf8_lossy(&o.stdout);
-    assert!(said.contains("11 run now"), "{said}");
+    assert!(said.contains("3 run now"), "{said}");
     assert_eq!(ta, fs::read_to_string(c.join("results.csv")).unwrap());
     assert!(!partial.exists());
     // A finished sweep run again runs nothing and keeps the table.
@@ -111,7 +128,7 @@ fn a_discarded_run_is_a_row_with_its_reason() {
     ok(&sweep(&spec, &out, &["--threads", "2"]));
     let t = fs::read_to_string(out.join("results.csv")).unwrap();
     let rows: Vec<&str> = t.lines().skip(1).collect();
-    assert_eq!(rows.len(), 16);
+    assert_eq!(rows.len(), 8);
     for r in &rows {
         let big = r.contains(",1e308,");
         if big {
@@ -128,7 +145,7 @@ fn a_discarded_run_is_a_row_with_its_reason() {
         }
     }
     let summary = fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(summary.contains("\"ok\": 8"), "{summary}");
+    assert!(summary.contains("\"ok\": 4"), "{summary}");
     let _ = fs::remove_dir_all(&d);
 }
 
@@ -204,7 +221,11 @@ fn bad_specs_are_refused_before_any_run() {
         assert_eq!(err.lines().count(), 1, "{what}: one line, got {err}");
         assert!(err.contains(field), "{what}: `{field}` not in {err}");
         assert!(err.contains("bad.toml"), "{what}: the file is named: {err}");
-        assert!(!out.join("results.csv").exists() && !out.join("results.partial.csv").exists());
+        let left: Vec<_> = walk(&out);
+        assert!(
+            left.is_empty(),
+            "{what}: a refused spec leaves no file: {left:?}"
+        );
     }
     let _ = fs::remove_dir_all(&d);
 }
@@ -217,7 +238,7 @@ fn plan_only_writes_the_plan_and_runs_nothing() {
     ok(&sweep(&spec, &out, &["--plan-only"]));
     let plan: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
-    assert_eq!(plan["scenarios"].as_array().unwrap().len(), 8);
+    assert_eq!(plan["scenarios"].as_array().unwrap().len(), 4);
     assert_eq!(plan["header"][0], "scenario");
     assert!(Path::new(plan["plant"].as_str().unwrap()).is_file());
     assert!(!out.join("results.csv").exists());

@@ -24,6 +24,23 @@ pub struct Prepared {
     /// in the success map), when the sweep exported it.
     pub certificates: Vec<Option<Value>>,
     pub settings: Settings,
+    /// Exported FMUs not yet in place: staged (the paths above are the staged files) until the
+    /// whole spec has been checked, so that a refused spec leaves no FMU behind.
+    pending: Option<(crate::atomic::FileSet, PathBuf, Vec<PathBuf>)>,
+}
+
+impl Prepared {
+    /// Moves exported FMUs into DIR/fmus (after the checks).
+    pub fn commit(&mut self) -> Result<()> {
+        if let Some((set, plant, ctrls)) = self.pending.take() {
+            set.commit()?;
+            self.plant = plant;
+            for (c, p) in self.controllers.iter_mut().zip(ctrls) {
+                c.1 = p;
+            }
+        }
+        Ok(())
+    }
 }
 
 fn spec_err(spec: &Spec, field: &str, msg: impl std::fmt::Display) -> anyhow::Error {
@@ -32,16 +49,23 @@ fn spec_err(spec: &Spec, field: &str, msg: impl std::fmt::Display) -> anyhow::Er
 
 /// The FMUs to run, exported first if the spec says so; checked, with the region.
 pub fn prepare(spec: &Spec, out: &Path) -> Result<Prepared> {
-    let (plant, controllers, certificates, model) = match &spec.source {
+    let (plant, controllers, certificates, model, pending) = match &spec.source {
         Source::Files { plant, controllers } => (
             plant.clone(),
             controllers.clone(),
             vec![None; controllers.len()],
             None,
+            None,
         ),
         Source::Export { model, gains } => {
-            let (p, c, cert, m) = export(spec, model.as_deref(), gains, out)?;
-            (p, c, cert, Some(m))
+            let e = export(spec, model.as_deref(), gains, out)?;
+            (
+                e.plant_staged,
+                e.controllers_staged,
+                e.certificates,
+                Some(e.model),
+                Some((e.set, e.plant, e.controllers)),
+            )
         }
     };
     let plant_fmu = Fmu::open("plant", &plant).map_err(|e| spec_err(spec, "fmus.plant", e))?;
@@ -93,6 +117,7 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Prepared> {
             sliding_tolerance: spec.metrics.sliding_tolerance,
             region,
         },
+        pending,
     })
 }
 
@@ -114,7 +139,15 @@ fn model_in_fmu(path: &Path) -> Result<Option<TsModel>> {
     Ok(Some(ts_model::file::parse_model(&text, &origin)?))
 }
 
-type Exported = (PathBuf, Vec<(String, PathBuf)>, Vec<Option<Value>>, TsModel);
+struct Exported {
+    set: crate::atomic::FileSet,
+    plant: PathBuf,
+    plant_staged: PathBuf,
+    controllers: Vec<PathBuf>,
+    controllers_staged: Vec<(String, PathBuf)>,
+    certificates: Vec<Option<Value>>,
+    model: TsModel,
+}
 
 /// Exports the plant and one controller per gain set into `out/fmus/`.
 fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Result<Exported> {
@@ -137,8 +170,9 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
     let mut set = crate::atomic::FileSet::new();
     let plant = PlantData::from_text(&m.source, &origin)?;
     let plant_path = dir.join("plant.fmu");
-    set.stage(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
+    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
     let mut controllers = Vec::new();
+    let mut finals = Vec::new();
     let mut certs = Vec::new();
     for g in gains {
         let field = format!("export.gains ({g})");
@@ -197,15 +231,23 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
         let data = ControllerData::from_bytes(&m.source, &origin, &file_bytes, g)
             .map_err(|e| spec_err(spec, &field, e))?;
         let path = dir.join(format!("controller_{label}.fmu"));
-        set.stage(
+        let staged = set.stage(
             &path,
             &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?,
         )?;
-        controllers.push((label, path));
+        controllers.push((label, staged));
+        finals.push(path);
         certs.push(cert);
     }
-    set.commit()?;
-    Ok((plant_path, controllers, certs, m))
+    Ok(Exported {
+        set,
+        plant: plant_path,
+        plant_staged,
+        controllers: finals,
+        controllers_staged: controllers,
+        certificates: certs,
+        model: m,
+    })
 }
 
 /// Every value the plan sets, checked against the FMUs (exists, settable, fits its type).

@@ -48,9 +48,10 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
-    let prepared = export::prepare(&spec, &args.out)?;
+    let mut prepared = export::prepare(&spec, &args.out)?;
     let scenarios = plan::plan(&spec, prepared.controllers.len());
     export::validate_values(&spec, &prepared, &scenarios)?;
+    prepared.commit()?;
     let layout = table::Layout {
         variants: prepared.controllers.iter().map(|c| c.0.clone()).collect(),
         inputs: spec.vary.iter().map(|v| v.column()).collect(),

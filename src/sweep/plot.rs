@@ -71,6 +71,70 @@ fn unique(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
+/// A map axis: the values themselves when they are evenly spaced or many (a grid from `range`, a
+/// sampled quantity), else their ranks (a list such as [0.5, 1e308]: plotted evenly, labelled by
+/// value), so that any finite values give a readable map.
+struct Axis {
+    vals: Vec<f64>,
+    ranked: bool,
+}
+
+impl Axis {
+    fn new(vals: Vec<f64>) -> Axis {
+        let n = vals.len();
+        let span = vals[n - 1] - vals[0];
+        let even = n < 3
+            || vals.windows(2).all(|w| {
+                let d = w[1] - w[0];
+                (d - span / (n - 1) as f64).abs() <= 1e-9 * span.abs()
+            });
+        let sane = span.is_finite() && span.abs() < 1e12;
+        let ranked = !sane || (!even && n <= 200);
+        Axis { vals, ranked }
+    }
+
+    fn pos(&self, v: f64) -> f64 {
+        if self.ranked {
+            self.vals
+                .binary_search_by(|x| x.total_cmp(&v))
+                .map_or(f64::NAN, |i| i as f64)
+        } else {
+            v
+        }
+    }
+
+    fn range(&self) -> (f64, f64) {
+        let n = self.vals.len();
+        if self.ranked {
+            return (-0.5, n as f64 - 0.5);
+        }
+        let (a, b) = (self.vals[0], self.vals[n - 1]);
+        let d = if n > 1 {
+            (b - a) / (n - 1) as f64 / 2.0
+        } else {
+            0.5
+        };
+        (a - d, b + d)
+    }
+
+    fn label(&self, p: f64) -> String {
+        if self.ranked {
+            let i = p.round();
+            if (p - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < self.vals.len() {
+                return super::slave::fmt_f64(self.vals[i as usize]);
+            }
+            return String::new();
+        }
+        let t = format!("{p:.3}");
+        let t = t.trim_end_matches('0').trim_end_matches('.');
+        if t == "-0" {
+            "0".into()
+        } else {
+            t.to_string()
+        }
+    }
+}
+
 /// The ellipse `{x0 : V(x0, e = x0) <= level}` for x_hat(0) = 0 (e_v = T x0):
 /// `x0' (H^-1 + T' blkdiag(P11, P21) T) x0 <= level` (docs/certificate.md, section 5 (b)),
 /// for two-state models; None when the certificate lacks a field or is not positive definite.
@@ -174,31 +238,22 @@ fn success_map(
     let (pw, ph) = (560u32, 560u32);
     let (title_h, legend_h) = (70u32, 60u32);
     let (w, h) = (
-        pw * panel_values.len() as u32,
+        (pw * panel_values.len() as u32).max(1000),
         title_h + legend_h + ph * variants.len() as u32,
     );
     let xs_all = unique(summary.rows.iter().map(|r| r.inputs[ix]).collect());
     let ys_all = unique(summary.rows.iter().map(|r| r.inputs[iy]).collect());
-    let (Some(&x0), Some(&x1), Some(&y0), Some(&y1)) =
-        (xs_all.first(), xs_all.last(), ys_all.first(), ys_all.last())
-    else {
+    if xs_all.is_empty() || ys_all.is_empty() {
         return Err(anyhow!("plot: no finite values of {} / {}", map[0], map[1]));
-    };
-    let pad = |a: f64, b: f64, n: usize| {
-        let d = if n > 1 {
-            (b - a) / (n - 1) as f64 / 2.0
-        } else {
-            0.5
-        };
-        (a - d, b + d)
-    };
-    let (xr, yr) = (pad(x0, x1, xs_all.len()), pad(y0, y1, ys_all.len()));
+    }
+    let (ax, ay) = (Axis::new(xs_all), Axis::new(ys_all));
+    let (xr, yr) = (ax.range(), ay.range());
     let is_x0 = |c: &str| c == "plant.x0[1]" || c == "plant.x0[2]";
-    let roa_axes = is_x0(&map[0]) && is_x0(&map[1]) && map[0] != map[1];
+    let roa_axes = is_x0(&map[0]) && is_x0(&map[1]) && map[0] != map[1] && !ax.ranked && !ay.ranked;
     let region = p.settings.region.clone();
     let title = spec.title.clone().unwrap_or_else(|| {
         format!(
-            "Where the closed loop converged (||x({})|| <= {}), over {} and {}",
+            "Converged (||x({})|| <= {}) over {} and {}",
             spec.stop, p.settings.tolerance, map[0], map[1]
         )
     });
@@ -248,22 +303,28 @@ fn success_map(
                     .disable_mesh()
                     .x_desc(map[0].as_str())
                     .y_desc(map[1].as_str())
+                    .x_labels(if ax.ranked { ax.vals.len().min(12) } else { 10 })
+                    .y_labels(if ay.ranked { ay.vals.len().min(12) } else { 10 })
+                    .x_label_formatter(&|p| ax.label(*p))
+                    .y_label_formatter(&|p| ay.label(*p))
                     .axis_desc_style(("sans-serif", 17 * s))
                     .label_style(("sans-serif", 14 * s))
                     .draw()
                     .map_err(pe)?;
                 // Cells of the grid: the fraction of the runs there (over the other quantities)
                 // that converged; scattered samples (random, lhs) as dots.
-                let xs = unique(rows.iter().map(|r| r.inputs[ix]).collect());
-                let ys = unique(rows.iter().map(|r| r.inputs[iy]).collect());
+                let px = |r: &Row| ax.pos(r.inputs[ix]);
+                let py = |r: &Row| ay.pos(r.inputs[iy]);
+                let xs = unique(rows.iter().map(|r| px(r)).collect());
+                let ys = unique(rows.iter().map(|r| py(r)).collect());
                 let gridded =
                     xs.len() * ys.len() <= 4 * rows.len().max(1) && xs.len() > 1 && ys.len() > 1;
                 if gridded {
                     let mut acc = vec![(0usize, 0usize); xs.len() * ys.len()];
                     for r in &rows {
                         let (Ok(a), Ok(b)) = (
-                            xs.binary_search_by(|v| v.total_cmp(&r.inputs[ix])),
-                            ys.binary_search_by(|v| v.total_cmp(&r.inputs[iy])),
+                            xs.binary_search_by(|v| v.total_cmp(&px(r))),
+                            ys.binary_search_by(|v| v.total_cmp(&py(r))),
                         ) else {
                             continue;
                         };
@@ -308,7 +369,7 @@ fn success_map(
                         .draw_series(rows.iter().map(|r| {
                             let ok = r.metrics[0] == Some(1.0);
                             Circle::new(
-                                (r.inputs[ix], r.inputs[iy]),
+                                (px(r), py(r)),
                                 3 * s,
                                 fraction_colour(if ok { 1.0 } else { 0.0 }).filled(),
                             )
@@ -350,19 +411,25 @@ fn success_map(
                 }
             }
         }
-        let mut text = String::from(
-            "colour: fraction of the runs in a cell that converged (red 0, green 1), over the quantities not shown",
-        );
+        let mut text = vec![
+            "colour: the fraction of the runs in a cell that converged (red 0, green 1), over the quantities not shown"
+                .to_string(),
+        ];
         if roa_axes {
-            text.push_str("; black: the model's region; blue: the design's region-of-attraction estimate for x_hat(0) = 0");
+            text.push(
+                "black: the model's region; blue: the design's region-of-attraction estimate for x_hat(0) = 0 (docs/certificate.md, 5 (b))"
+                    .to_string(),
+            );
         }
-        legend
-            .draw(&Text::new(
-                text,
-                (12 * s, 18 * s),
-                ("sans-serif", 15 * s).into_font(),
-            ))
-            .map_err(pe)?;
+        for (i, t) in text.into_iter().enumerate() {
+            legend
+                .draw(&Text::new(
+                    t,
+                    (12 * s, (8 + 24 * i as i32) * s),
+                    ("sans-serif", 15 * s).into_font(),
+                ))
+                .map_err(pe)?;
+        }
         Ok(())
     })
 }

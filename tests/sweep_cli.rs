@@ -127,6 +127,11 @@ fn a_discarded_run_is_a_row_with_its_reason() {
     let out = d.join("out");
     ok(&sweep(&spec, &out, &["--threads", "2"]));
     let t = fs::read_to_string(out.join("results.csv")).unwrap();
+    // Failed runs drop their instances: another thread count reuses them differently, and the
+    // rows (messages included) stay the same.
+    let one = d.join("one");
+    ok(&sweep(&spec, &one, &["--threads", "1"]));
+    assert_eq!(t, fs::read_to_string(one.join("results.csv")).unwrap());
     let rows: Vec<&str> = t.lines().skip(1).collect();
     assert_eq!(rows.len(), 8);
     for r in &rows {

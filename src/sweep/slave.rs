@@ -179,13 +179,14 @@ impl SweepSlave {
     /// Ready for a new run: fmi2Reset unless nothing ran since instantiation.
     pub fn prepare(&mut self) -> Result<()> {
         self.failure = None;
-        // A run's messages are its own, whichever runs this instance did before.
-        let _ = fmu_log::take(&self.name);
         if !self.fresh {
             let r = Common::reset(&mut self.instance);
             self.check(r, "fmi2Reset", None)?;
         }
         self.fresh = false;
+        // A run's messages are its own, whichever runs this instance did before (and whether it
+        // was reset or is new).
+        let _ = fmu_log::take(&self.name);
         Ok(())
     }
 

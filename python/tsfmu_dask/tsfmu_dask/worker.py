@@ -113,10 +113,10 @@ class Slave:
         return res
 
     def prepare(self):
-        self.log.clear()
         if not self.fresh:
             self.call("fmi2Reset", self.fmu.fmi2Reset, self.fmu.component)
         self.fresh = False
+        self.log.clear()  # a run's messages are its own (src/sweep/slave.rs prepare)
 
     def set_value(self, name, v):
         var = self.vars[name]

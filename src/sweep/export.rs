@@ -5,9 +5,9 @@ use super::metrics::Settings;
 use super::plan::Scenario;
 use super::spec::{Role, Source, Spec, SpecError};
 use super::table::Layout;
-use crate::export::{controller_fmu, plant_fmu};
-use crate::simulate::fmu::Fmu;
-use crate::simulate::master;
+use crate::cosim::master;
+use crate::cosim::slave::Fmu;
+use crate::package::fmu::{controller_fmu, plant_fmu};
 use anyhow::{Context, Result};
 use controller_model::{design_json, published_design, ControllerData};
 use plant_model::PlantData;
@@ -26,7 +26,7 @@ pub struct Prepared {
     pub settings: Settings,
     /// Exported FMUs not yet in place: staged (the paths above are the staged files) until the
     /// whole spec has been checked, so that a refused spec leaves no FMU behind.
-    pending: Option<(crate::atomic::FileSet, PathBuf, Vec<PathBuf>)>,
+    pending: Option<(crate::package::atomic::FileSet, PathBuf, Vec<PathBuf>)>,
 }
 
 impl Prepared {
@@ -91,7 +91,7 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Prepared> {
         .variables()
         .outputs
         .iter()
-        .filter(|(n, _)| crate::simulate::trajectory::index_of(n, "x").is_some())
+        .filter(|(n, _)| crate::cosim::trajectory::index_of(n, "x").is_some())
         .count();
     let region = match (&spec.metrics.region, model) {
         (Some(r), _) => Some(r.clone()),
@@ -140,7 +140,7 @@ fn model_in_fmu(path: &Path) -> Result<Option<TsModel>> {
 }
 
 struct Exported {
-    set: crate::atomic::FileSet,
+    set: crate::package::atomic::FileSet,
     plant: PathBuf,
     plant_staged: PathBuf,
     controllers: Vec<PathBuf>,
@@ -152,8 +152,8 @@ struct Exported {
 /// Exports the plant and one controller per gain set into `out/fmus/`.
 fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Result<Exported> {
     let model_path = model.map(Path::to_path_buf);
-    let m =
-        crate::load_model(model_path.as_ref()).map_err(|e| spec_err(spec, "export.model", e))?;
+    let m = crate::commands::load_model(model_path.as_ref())
+        .map_err(|e| spec_err(spec, "export.model", e))?;
     let origin = model.map_or("the built-in paper example".to_string(), |p| {
         p.display().to_string()
     });
@@ -167,10 +167,13 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
     let dir = out.join("fmus");
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
-    let mut set = crate::atomic::FileSet::new();
+    let mut set = crate::package::atomic::FileSet::new();
     let plant = PlantData::from_text(&m.source, &origin)?;
     let plant_path = dir.join("plant.fmu");
-    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, crate::fmu_binaries::PLANT)?)?;
+    let plant_staged = set.stage(
+        &plant_path,
+        &plant_fmu(&plant, crate::package::registry::PLANT)?,
+    )?;
     let mut controllers = Vec::new();
     let mut finals = Vec::new();
     let mut certs = Vec::new();
@@ -233,7 +236,7 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
         let path = dir.join(format!("controller_{label}.fmu"));
         let staged = set.stage(
             &path,
-            &controller_fmu(&data, crate::fmu_binaries::CONTROLLER)?,
+            &controller_fmu(&data, crate::package::registry::CONTROLLER)?,
         )?;
         controllers.push((label, staged));
         finals.push(path);
@@ -300,8 +303,8 @@ pub fn write_plan(
         "step": spec.step,
         "stop": spec.stop,
         "coupling": match spec.coupling {
-            crate::simulate::Coupling::GaussSeidel => "gauss-seidel",
-            crate::simulate::Coupling::Jacobi => "jacobi",
+            crate::cosim::Coupling::GaussSeidel => "gauss-seidel",
+            crate::cosim::Coupling::Jacobi => "jacobi",
         },
         "metrics": {
             "tolerance": p.settings.tolerance,
@@ -321,6 +324,6 @@ pub fn write_plan(
         }).collect::<Vec<_>>(),
     });
     let path = out.join("plan.json");
-    crate::atomic::write(&path, (serde_json::to_string(&value)? + "\n").as_bytes())?;
+    crate::package::atomic::write(&path, (serde_json::to_string(&value)? + "\n").as_bytes())?;
     Ok(path)
 }

@@ -2,7 +2,7 @@
 //! sequential f64 operations (norms summed in index order from 0.0, maxima by `>` so that NaN is
 //! skipped) that the Dask path repeats word for word in Python: same inputs, same bits.
 
-use crate::simulate::{Source, Trajectory};
+use crate::cosim::{Source, Trajectory};
 
 /// Metric settings and the model's region (`[region] x`, one [low, high] per state).
 #[derive(Clone, Debug)]
@@ -143,7 +143,7 @@ impl Metrics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulate::Signal;
+    use crate::cosim::Signal;
 
     fn sig(source: Source, name: &str, values: &[f64]) -> Signal {
         Signal {

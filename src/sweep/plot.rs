@@ -8,7 +8,7 @@ use super::metrics::COLUMNS;
 use super::spec::Spec;
 use super::summary::{Row, Summary};
 use super::table::Layout;
-use crate::simulate::plot::{encode_png, ensure_font};
+use crate::cosim::plot::{encode_png, ensure_font};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;

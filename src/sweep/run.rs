@@ -8,7 +8,7 @@ use super::plan::Scenario;
 use super::slave::{Kind, SharedFmu, SweepSlave};
 use super::spec::{Role, Spec};
 use super::table::{self, Layout};
-use crate::simulate::{master, SimOptions};
+use crate::cosim::{master, SimOptions};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::BTreeMap;
@@ -118,7 +118,7 @@ impl<'a> Worker<'a> {
         let (Some(plant), Some(ctrl)) = (self.plant.as_mut(), self.ctrls[v].as_mut()) else {
             unreachable!("instantiated by run")
         };
-        let r = (|| -> Result<crate::simulate::Trajectory> {
+        let r = (|| -> Result<crate::cosim::Trajectory> {
             plant.prepare()?;
             ctrl.prepare()?;
             // Plant first, then controller; fixed values, then the varied ones in spec order.

@@ -4,8 +4,8 @@
 //! region), and the first failing call is kept, so that the run's row can say what failed in
 //! words that do not depend on paths or instance names (the Dask path writes the same words).
 
-use crate::simulate::fmu_log;
-use crate::simulate::master::{Slave, Variables};
+use crate::cosim::fmu_log;
+use crate::cosim::master::{Slave, Variables};
 use anyhow::{anyhow, bail, Result};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};

@@ -267,7 +267,7 @@ pub struct Spec {
     pub source: Source,
     pub step: f64,
     pub stop: f64,
-    pub coupling: crate::simulate::Coupling,
+    pub coupling: crate::cosim::Coupling,
     pub set_plant: Vec<(String, f64)>,
     pub set_controller: Vec<(String, f64)>,
     pub vary: Vec<Vary>,
@@ -381,7 +381,7 @@ impl Spec {
             };
 
         let r = &raw.run;
-        crate::simulate::master::grid(r.step, r.stop).map_err(|e| err("run", e.to_string()))?;
+        crate::cosim::master::grid(r.step, r.stop).map_err(|e| err("run", e.to_string()))?;
         let coupling = r
             .coupling
             .parse()

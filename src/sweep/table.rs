@@ -161,7 +161,7 @@ impl Partial {
         for r in done.values() {
             text.push_str(r);
         }
-        crate::atomic::write(&path, text.as_bytes())?;
+        crate::package::atomic::write(&path, text.as_bytes())?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&path)
@@ -183,7 +183,7 @@ pub fn finish(dir: &Path, layout: &Layout, rows: &BTreeMap<usize, String>) -> Re
         text.push_str(r);
     }
     let path = dir.join(FINAL);
-    crate::atomic::write(&path, text.as_bytes())?;
+    crate::package::atomic::write(&path, text.as_bytes())?;
     let partial = dir.join(PARTIAL);
     if partial.exists() {
         std::fs::remove_file(&partial)

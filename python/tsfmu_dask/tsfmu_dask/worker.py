@@ -50,11 +50,16 @@ def quote(s):
 
 
 def unpack(data):
+    """The FMU unpacked once per worker process, in a folder named by its SHA-256 (the worker code
+    may arrive by value with each task, so an in-memory cache would not outlive the task)."""
     key = hashlib.sha256(data).hexdigest()
     if key not in _UNPACKED:
-        d = tempfile.mkdtemp(prefix="tsfmu-dask-")
-        with zipfile.ZipFile(io.BytesIO(data)) as z:
-            z.extractall(d)
+        d = os.path.join(tempfile.gettempdir(), f"tsfmu-dask-{os.getpid()}-{key[:20]}")
+        if not os.path.isfile(os.path.join(d, "modelDescription.xml")):
+            tmp = tempfile.mkdtemp(prefix=".tsfmu-dask-", dir=tempfile.gettempdir())
+            with zipfile.ZipFile(io.BytesIO(data)) as z:
+                z.extractall(tmp)
+            os.replace(tmp, d) if not os.path.exists(d) else None
         _UNPACKED[key] = (d, read_model_description(d))
     return _UNPACKED[key]
 
@@ -79,21 +84,12 @@ class Slave:
         self.outputs = [(v.name, v.valueReference) for v in reals if v.causality == "output"]
         Slave._count += 1
         name = f"sweep-{role}-{os.getpid()}-{Slave._count}"
+        self.name = name
         self.log = deque(maxlen=KEEP)
-
-        def logger(env, inst, status, category, message):
-            self.log.append(message.decode("utf-8", "replace"))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(ctypes.byref(cb))
-        self._keep = (cb, logger)
+        _LOGS[name.encode()] = self.log
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.dir,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(visible=False, callbacks=cb, loggingOn=True)
+        self.fmu.instantiate(visible=False, callbacks=_callbacks(), loggingOn=True)
         self.fresh = True
 
     def said(self):
@@ -150,11 +146,36 @@ class Slave:
         self.call("fmi2Terminate", self.fmu.fmi2Terminate, self.fmu.component)
 
     def free(self):
+        _LOGS.pop(self.name.encode(), None)
         try:
             self.fmu.fmi2FreeInstance(self.fmu.component)
             self.fmu.freeLibrary()
         except Exception:
             pass
+
+
+# fmpy's logger proxy (it formats the variadic message in C) keeps one Python logger per process,
+# so one callback serves every instance and routes each message by instance name.
+_LOGS = {}
+_CALLBACKS = []
+
+
+def _log_message(env, instance, status, category, message):
+    log = _LOGS.get(instance)
+    if log is not None:
+        log.append(message.decode("utf-8", "replace"))
+
+
+def _callbacks():
+    if not _CALLBACKS:
+        from fmpy.logging import addLoggerProxy
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_log_message)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_free)
+        addLoggerProxy(ctypes.byref(cb))
+        _CALLBACKS.append(cb)
+    return _CALLBACKS[0]
 
 
 _libc = ctypes.CDLL(None)

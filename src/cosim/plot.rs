@@ -14,6 +14,14 @@ pub const ZOOM: f64 = 0.1;
 pub const WIDTH: u32 = 1600;
 pub const ROW_HEIGHT: u32 = 560;
 pub const TITLE_HEIGHT: u32 = 60;
+/// Supersampling: the figure is drawn at SS times its size and averaged down SS x SS, so lines
+/// and text are anti-aliased (plotters' bitmap backend draws aliased lines).
+pub const SS: u32 = 2;
+
+/// A length in pixels of the final image, in the pixels of the drawing.
+fn px(v: i32) -> i32 {
+    v * SS as i32
+}
 /// Debian's fonts-dejavu-core; `TSFMU_FONT` may name another TrueType file.
 pub const DEFAULT_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
@@ -190,6 +198,7 @@ fn panel(
     caption: &str,
     traj: &Trajectory,
     t_end: f64,
+    with_legend: bool,
 ) -> Result<()> {
     let ls = lines(traj);
     let end = window_end(&traj.t, t_end);
@@ -197,8 +206,8 @@ fn panel(
     // The plotting area: the panel less the label areas, margins and caption below.
     let (aw, ah) = area.dim_in_pixel();
     let (pw, ph) = (
-        (aw as usize).saturating_sub(120).max(50),
-        (ah as f64 - 130.0).max(50.0),
+        (aw as usize).saturating_sub(px(120) as usize).max(50),
+        (ah as f64 - px(130) as f64).max(50.0),
     );
     let pts: Vec<Vec<(f64, f64)>> = ls
         .iter()
@@ -206,37 +215,38 @@ fn panel(
         .collect();
     let chars = ls.iter().map(|l| l.label.len()).max().unwrap_or(0) as f64;
     let (bw, bh) = (
-        (chars * 12.0 + 70.0) / pw as f64,
-        (ls.len() as f64 * 26.0 + 24.0) / ph,
+        px((chars * 12.0 + 70.0) as i32) as f64 / pw as f64,
+        px((ls.len() as f64 * 26.0 + 24.0) as i32) as f64 / ph,
     );
     let (mut legend, hits) = legend_position(&pts, (0.0, t_end), (lo, hi), bw, bh);
-    if hits > 0 && bh < 0.5 {
+    // The zoom panel has no legend (the left panel's names the same lines): its data fill it.
+    if with_legend && hits > 0 && bh < 0.5 {
         // No free corner: make room above the data instead of covering it.
         hi = lo + (hi - lo) / (1.0 - bh);
         legend = SeriesLabelPosition::UpperRight;
     }
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 24))
-        .margin(14)
-        .margin_right(30)
-        .x_label_area_size(56)
-        .y_label_area_size(76)
+        .caption(caption, ("sans-serif", px(24)))
+        .margin(px(14))
+        .margin_right(px(30))
+        .x_label_area_size(px(56))
+        .y_label_area_size(px(76))
         .build_cartesian_2d(0.0..t_end, lo..hi)
         .map_err(|e| anyhow!("plot: {e}"))?;
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc("state")
-        .axis_desc_style(("sans-serif", 22))
-        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", px(22)))
+        .label_style(("sans-serif", px(18)))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| anyhow!("plot: {e}"))?;
     for (l, pts) in ls.iter().zip(&pts) {
         let c = colour(l.index);
-        let style = c.stroke_width(if l.dashed { 2 } else { 3 });
+        let style = c.stroke_width(px(if l.dashed { 2 } else { 3 }) as u32);
         let drawn = if l.dashed {
-            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 10, 7, style))
+            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), px(10) as u32, px(7) as u32, style))
         } else {
             chart.draw_series(LineSeries::new(pts.iter().copied(), style))
         };
@@ -245,14 +255,14 @@ fn panel(
             .map_err(|e| anyhow!("plot: {e}"))?
             .label(l.label.as_str())
             .legend(move |(x, y)| {
-                let s = c.stroke_width(3);
+                let s = c.stroke_width(px(3) as u32);
                 let (a, b) = if dashed {
-                    ((0, 0), (10, 0))
+                    ((0, 0), (px(10), 0))
                 } else {
-                    ((0, 0), (28, 0))
+                    ((0, 0), (px(28), 0))
                 };
                 let (c2, d2) = if dashed {
-                    ((18, 0), (28, 0))
+                    ((px(18), 0), (px(28), 0))
                 } else {
                     ((0, 0), (0, 0))
                 };
@@ -261,10 +271,13 @@ fn panel(
                     + PathElement::new(vec![c2, d2], s)
             });
     }
+    if !with_legend {
+        return Ok(());
+    }
     chart
         .configure_series_labels()
         .position(legend)
-        .label_font(("sans-serif", 20))
+        .label_font(("sans-serif", px(20)))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -294,15 +307,15 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
     }
     ensure_font()?;
     let (w, h) = size(runs.len());
-    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    let mut rgb = vec![0u8; (w * h * 3 * SS * SS) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w * SS, h * SS)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let (top, body) = root.split_vertically(TITLE_HEIGHT);
-        top.titled(title, ("sans-serif", 30))
+        let (top, body) = root.split_vertically(TITLE_HEIGHT * SS);
+        top.titled(title, ("sans-serif", px(30)))
             .map_err(|e| anyhow!("plot: {e}"))?;
         for (row, r) in body.split_evenly((runs.len(), 1)).iter().zip(runs) {
-            let (left, right) = row.split_horizontally(WIDTH * 3 / 5);
+            let (left, right) = row.split_horizontally(WIDTH * SS * 3 / 5);
             let t_final = *r.traj.t.last().unwrap();
             let prefix = if r.label.is_empty() {
                 String::new()
@@ -314,6 +327,7 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
                 &format!("{prefix}states x and estimates x_hat"),
                 r.traj,
                 t_final,
+                true,
             )?;
             let z = ZOOM.min(t_final);
             panel(
@@ -321,11 +335,32 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
                 &format!("{prefix}reaching phase, first {z} s"),
                 r.traj,
                 z,
+                false,
             )?;
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    encode_png(&rgb, w, h)
+    encode_png(&downsample(&rgb, w, h, SS), w, h)
+}
+
+/// The `w` x `h` RGB image whose pixels are the means of the `ss` x `ss` blocks of `big`.
+pub(crate) fn downsample(big: &[u8], w: u32, h: u32, ss: u32) -> Vec<u8> {
+    let bw = w * ss;
+    let mut small = vec![0u8; (w * h * 3) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let mut sum = 0u32;
+                for dy in 0..ss {
+                    for dx in 0..ss {
+                        sum += big[(((y * ss + dy) * bw + x * ss + dx) * 3 + c) as usize] as u32;
+                    }
+                }
+                small[((y * w + x) * 3 + c) as usize] = ((sum + ss * ss / 2) / (ss * ss)) as u8;
+            }
+        }
+    }
+    small
 }
 
 pub(crate) fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {

@@ -8,7 +8,7 @@ use super::metrics::COLUMNS;
 use super::spec::Spec;
 use super::summary::{Row, Summary};
 use super::table::Layout;
-use crate::cosim::plot::{encode_png, ensure_font};
+use crate::cosim::plot::{downsample, encode_png, ensure_font};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -34,22 +34,7 @@ fn render_aa(w: u32, h: u32, draw: impl FnOnce(&Area) -> Result<()>) -> Result<V
         draw(&root)?;
         root.present().map_err(pe)?;
     }
-    let mut small = vec![0u8; (w * h * 3) as usize];
-    for y in 0..h {
-        for x in 0..w {
-            for c in 0..3 {
-                let mut s = 0u32;
-                for dy in 0..SS {
-                    for dx in 0..SS {
-                        let i = (((y * SS + dy) * bw + x * SS + dx) * 3 + c) as usize;
-                        s += big[i] as u32;
-                    }
-                }
-                small[((y * w + x) * 3 + c) as usize] = ((s + SS * SS / 2) / (SS * SS)) as u8;
-            }
-        }
-    }
-    encode_png(&small, w, h)
+    encode_png(&downsample(&big, w, h, SS), w, h)
 }
 
 /// Red (none converged) to green (all converged).

@@ -277,6 +277,8 @@ fn panel(
     chart
         .configure_series_labels()
         .position(legend)
+        .legend_area_size(px(34))
+        .margin(px(6))
         .label_font(("sans-serif", px(20)))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)

@@ -532,6 +532,7 @@ fn histograms(p: &Prepared, summary: &Summary) -> Result<Vec<u8>> {
             if variants.len() > 1 {
                 chart
                     .configure_series_labels()
+                    .legend_area_size(30 * s as u32)
                     .label_font(("sans-serif", 14 * s))
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)

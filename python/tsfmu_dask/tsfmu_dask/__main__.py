@@ -12,13 +12,15 @@ def main(argv=None):
     ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
     ap.add_argument("--chunk", type=int, help="scenarios per task (default: about 8 tasks per worker)")
+    ap.add_argument("--limit", type=int, help="only the first N scenarios (for measurements)")
     ap.add_argument("--tsfmu", help="the tsfmu binary (default: $TSFMU_BIN, then tsfmu on PATH)")
     a = ap.parse_args(argv)
     if a.workers < 1 or (a.chunk is not None and a.chunk < 1):
         print("tsfmu-dask: error: --workers and --chunk must be at least 1", file=sys.stderr)
         return 2
     try:
-        s = run_sweep(a.spec, a.out, scheduler=a.scheduler, workers=a.workers, chunk=a.chunk, tsfmu=a.tsfmu)
+        s = run_sweep(a.spec, a.out, scheduler=a.scheduler, workers=a.workers, chunk=a.chunk, tsfmu=a.tsfmu,
+                      limit=a.limit)
     except PlanError as e:
         print(e, file=sys.stderr)
         return e.code

@@ -45,9 +45,10 @@ def write_atomic(path, text):
     os.replace(tmp, path)
 
 
-def run_sweep(spec, out, scheduler=None, workers=2, chunk=None, tsfmu=None, client=None):
+def run_sweep(spec, out, scheduler=None, workers=2, chunk=None, tsfmu=None, client=None, limit=None):
     """Runs SPEC on a Dask cluster (an existing `client`, the scheduler at `scheduler`, or a
-    LocalCluster of `workers` processes) and writes OUT/results.csv and OUT/dask_summary.json."""
+    LocalCluster of `workers` processes) and writes OUT/results.csv and OUT/dask_summary.json.
+    `limit`: only the first `limit` scenarios (for measurements; the table is then partial)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     out = Path(out)
@@ -69,7 +70,7 @@ def run_sweep(spec, out, scheduler=None, workers=2, chunk=None, tsfmu=None, clie
             client = own = Client(cluster)
     try:
         n_workers = max(len(client.scheduler_info()["workers"]), 1)
-        scenarios = plan["scenarios"]
+        scenarios = plan["scenarios"][:limit] if limit else plan["scenarios"]
         if chunk is None:
             # About 8 tasks per worker: balance at the end without paying Dask's per-task cost often.
             chunk = max(1, -(-len(scenarios) // (8 * n_workers)))

@@ -246,7 +246,12 @@ fn panel(
         let c = colour(l.index);
         let style = c.stroke_width(px(if l.dashed { 2 } else { 3 }) as u32);
         let drawn = if l.dashed {
-            chart.draw_series(DashedLineSeries::new(pts.iter().copied(), px(10) as u32, px(7) as u32, style))
+            chart.draw_series(DashedLineSeries::new(
+                pts.iter().copied(),
+                px(10) as u32,
+                px(7) as u32,
+                style,
+            ))
         } else {
             chart.draw_series(LineSeries::new(pts.iter().copied(), style))
         };

@@ -61,7 +61,7 @@ fn left(region: &[[f64; 2]], fam: &[&[f64]], n: usize) -> bool {
     (0..n).any(|k| {
         fam.iter()
             .zip(region)
-            .any(|(v, [lo, hi])| !(*lo <= v[k] && v[k] <= *hi))
+            .any(|(v, [lo, hi])| !(*lo..=*hi).contains(&v[k]))
     })
 }
 

@@ -135,7 +135,7 @@ pub fn roa_ellipse(cert: &Value) -> Option<Vec<(f64, f64)>> {
     let t = mat(cert.get("T")?)?;
     let p11 = mat(cert.pointer("/observer/P11")?).unwrap_or_default();
     let p21 = mat(cert.pointer("/observer/P21")?)?;
-    if h.len() != 2 || t.len() != 2 || !(level > 0.0) {
+    if h.len() != 2 || t.len() != 2 || level.is_nan() || level <= 0.0 {
         return None;
     }
     let n1 = p11.len();
@@ -149,7 +149,7 @@ pub fn roa_ellipse(cert: &Value) -> Option<Vec<(f64, f64)>> {
         }
     };
     let det = h[0][0] * h[1][1] - h[0][1] * h[1][0];
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
     let hinv = [

@@ -8,6 +8,7 @@
 //!   set of output files atomically;
 //! - [`cosim`]: the built-in co-simulation master, its FMU slaves (through the `fmi` crate), the
 //!   recorded trajectory, CSV and PNG output;
+//! - [`interrupt`]: Ctrl-C / SIGTERM stop a command cleanly (no temporary file left);
 //! - [`sweep`]: many co-simulations over varied quantities (spec, plan, worker threads, table,
 //!   summary, plots), used by `tsfmu sweep`.
 
@@ -15,5 +16,6 @@
 
 pub mod commands;
 pub mod cosim;
+pub mod interrupt;
 pub mod package;
 pub mod sweep;

@@ -38,6 +38,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("tsfmu: error: {e:#}");
+            if tsfmu::interrupt::requested() {
+                return ExitCode::from(tsfmu::interrupt::EXIT_STATUS);
+            }
             // A bad sweep spec is a usage error, like a bad argument (clap exits 2 too).
             if e.downcast_ref::<tsfmu::sweep::SpecError>().is_some() {
                 return ExitCode::from(2);

@@ -172,7 +172,7 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
     let plant_path = dir.join("plant.fmu");
     let plant_staged = set.stage(
         &plant_path,
-        &plant_fmu(&plant, crate::package::registry::PLANT)?,
+        &plant_fmu(&plant, crate::package::registry::plant())?,
     )?;
     let mut controllers = Vec::new();
     let mut finals = Vec::new();
@@ -236,7 +236,7 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
         let path = dir.join(format!("controller_{label}.fmu"));
         let staged = set.stage(
             &path,
-            &controller_fmu(&data, crate::package::registry::CONTROLLER)?,
+            &controller_fmu(&data, crate::package::registry::controller())?,
         )?;
         controllers.push((label, staged));
         finals.push(path);

@@ -8,7 +8,9 @@
 //!   set of output files atomically;
 //! - [`cosim`]: the built-in co-simulation master, its FMU slaves (through the `fmi` crate), the
 //!   recorded trajectory, CSV and PNG output;
-//! - [`interrupt`]: Ctrl-C / SIGTERM stop a command cleanly (no temporary file left).
+//! - [`interrupt`]: Ctrl-C / SIGTERM stop a command cleanly (no temporary file left);
+//! - [`sweep`]: many co-simulations over varied quantities (spec, plan, worker threads, table,
+//!   summary, plots), used by `tsfmu sweep`.
 
 #![forbid(unsafe_code)]
 
@@ -16,3 +18,4 @@ pub mod commands;
 pub mod cosim;
 pub mod interrupt;
 pub mod package;
+pub mod sweep;

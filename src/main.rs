@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-use tsfmu::commands::{design, export, fig1, simulate};
+use tsfmu::commands::{design, export, fig1, simulate, sweep};
 
 #[derive(Parser)]
 #[command(name = "tsfmu", version, about)]
@@ -22,6 +22,8 @@ enum Command {
     Fig1(fig1::Fig1Args),
     /// Export the controller and plant as FMI 2.0 co-simulation FMUs (controller.fmu, plant.fmu).
     Export(export::ExportArgs),
+    /// Many co-simulations over varied parameters and start values, on all cores (docs/sweeps.md).
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -31,16 +33,20 @@ fn main() -> ExitCode {
         Command::Export(args) => export::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Fig1(args) => fig1::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("tsfmu: error: {e:#}");
             if tsfmu::interrupt::requested() {
-                ExitCode::from(tsfmu::interrupt::EXIT_STATUS)
-            } else {
-                ExitCode::FAILURE
+                return ExitCode::from(tsfmu::interrupt::EXIT_STATUS);
             }
+            // A bad sweep spec is a usage error, like a bad argument (clap exits 2 too).
+            if e.downcast_ref::<tsfmu::sweep::SpecError>().is_some() {
+                return ExitCode::from(2);
+            }
+            ExitCode::FAILURE
         }
     }
 }

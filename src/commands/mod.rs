@@ -5,6 +5,7 @@ pub mod design;
 pub mod export;
 pub mod fig1;
 pub mod simulate;
+pub mod sweep;
 
 use anyhow::Result;
 use std::path::PathBuf;

@@ -6,7 +6,7 @@
 
 pub mod csv;
 pub mod decimate;
-mod fmu_log;
+pub(crate) mod fmu_log;
 pub mod master;
 pub mod plot;
 mod progress;

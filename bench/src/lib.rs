@@ -3,11 +3,11 @@
 //! - [`fmu`]: a controller or plant FMU loaded through the fmi crate (the real FMI C API);
 //! - [`replay`]: the Fig. 1 closed loop, recorded once and replayed through every peer so all
 //!   of them do the same work (same y sequence, same branches of the injection);
-//! - [`synth`]: random TS models with n_y >= 1 outputs for the scaling runs;
 //! - [`timing`]: interleaved rounds and their summaries.
+//!
+//! Random models come from `ts_model::synthetic` (feature `synthetic`).
 
 pub mod cref;
 pub mod fmu;
 pub mod replay;
-pub mod synth;
 pub mod timing;

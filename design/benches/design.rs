@@ -4,10 +4,10 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use ts_design::controller::{self, Block22, ControllerProblem, Mode};
-use ts_design::synthetic::random_model;
+use ts_design::controller::{self, ControllerProblem, Mode};
 use ts_design::{design, observer, BoundsChoice, DesignOptions};
 use ts_model::model::Objective;
+use ts_model::synthetic::random_model;
 use ts_model::TsModel;
 
 fn paper(c: &mut Criterion) {
@@ -19,21 +19,21 @@ fn paper(c: &mut Criterion) {
     g.bench_function("design (bounds grid + (47) + (55)-(58) + re-check)", |b| {
         b.iter(|| design(black_box(&m), &opts).unwrap())
     });
-    // The LMIs alone, as in scripts/cvxpy_design.py: (47) with the computed bounds and
-    // (55)-(58) min-gain, each built, solved and re-checked.
+    // The LMIs alone: (47) and (55)-(58) min-gain as the design builds them, each built, solved
+    // and re-checked.
     let d = design(&m, &opts).unwrap();
-    let k = d.bounds.used;
     let problem = ControllerProblem {
         rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
         t: d.transform.t.clone(),
-        lambda: 10.0,
-        k8: k.k8,
-        delta: 1e-4,
-        block22: Block22::Corrected,
+        w: d.transform.w.clone(),
+        lambda: d.lambda,
+        k8: d.bounds.used.k8,
+        delta: opts.delta,
+        block22: opts.block22,
     };
     g.bench_function("lmis (47) + (55)-(58) min-gain", |b| {
         b.iter(|| {
-            let o = observer::solve(&d.dominant.blocks, &d.a_s, &k, 10.0, 16.0, 1e-4);
+            let o = observer::solve(&d.observer_data);
             let c = controller::solve(&problem, &Mode::Synthesize(Objective::MinGain));
             assert!(o.passed && c.passed);
         })

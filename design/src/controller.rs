@@ -6,7 +6,7 @@
 //! (55): `2/(s-1) F_ii + F_il + F_li <= -delta I` for all ordered (i, l); for s = 1, `F_11 <= -delta I`.
 
 use crate::linalg::{fmt_rows, max_real_eig, norm2};
-use crate::lmi::{Affine, Sdp, SdpStatus};
+use crate::lmi::{Affine, Sdp, SdpSize, SdpSolution, SdpStatus};
 use crate::recheck::{self, Check};
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -73,6 +73,8 @@ pub struct ControllerResult {
     pub iterations: u32,
     /// clarabel's own solve time (s), without the model building.
     pub solve_time: f64,
+    /// The SDP's sizes (variables, cones).
+    pub size: SdpSize,
     pub h: Option<DMatrix<f64>>,
     pub mu: Option<f64>,
     pub k: Vec<DMatrix<f64>>,
@@ -239,8 +241,20 @@ pub fn necessary_conditions(p: &ControllerProblem) -> Vec<String> {
     out
 }
 
-/// Build and solve (55)-(58); re-check with nalgebra.
-pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
+/// The SDP of (55)-(58) for one task, with the expressions the results are read from.
+pub struct Built {
+    /// The LMIs, ready for the solver.
+    pub sdp: Sdp,
+    h: Affine,
+    mu: Affine,
+    s: Vec<Affine>,
+    margin: Option<Affine>,
+    objective: Option<Objective>,
+    notes: Vec<String>,
+}
+
+/// Build (55)-(58) for `mode` without solving it.
+pub fn build(p: &ControllerProblem, mode: &Mode) -> Built {
     let n = p.t.nrows();
     let nu = p.rules[0].1.ncols();
     let ns = p.rules.len();
@@ -256,39 +270,71 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
             (k.iter().map(|kl| h.lmul(kl)).collect(), None)
         }
     };
-    let verify_margin = match mode {
-        Mode::VerifyMaxMargin(_, hb) => Some(*hb),
+    let margin = match (objective, mode) {
+        (Some(Objective::MaxMargin), _) | (_, Mode::VerifyMaxMargin(..)) => Some(sdp.scalar()),
         _ => None,
     };
-    let delta = p.delta;
-    let margin = match (objective, verify_margin) {
-        (Some(Objective::MaxMargin), _) | (_, Some(_)) => Some(sdp.scalar()),
-        _ => None,
-    };
+    add_conditions_55(p, &mut sdp, &h, &mu, &s, margin.as_ref());
+    let notes = add_objective(&mut sdp, mode, objective, &h, &s, margin.as_ref());
+    Built {
+        sdp,
+        h,
+        mu,
+        s,
+        margin,
+        objective,
+        notes,
+    }
+}
+
+/// Every (55) instance `<= -delta I` (or `<= -d I` with the margin variable d), H > 0, mu > 0.
+fn add_conditions_55(
+    p: &ControllerProblem,
+    sdp: &mut Sdp,
+    h: &Affine,
+    mu: &Affine,
+    s: &[Affine],
+    margin: Option<&Affine>,
+) {
+    let n = h.nrows();
+    let ns = p.rules.len();
     let big = 3 * n;
-    let rhs = |m: &Option<Affine>| match m {
+    let rhs = match margin {
         Some(d) => d.times_identity(big),
-        None => Affine::scaled_identity(big, delta),
+        None => Affine::scaled_identity(big, p.delta),
     };
     for (i, l) in pairs(ns) {
         let m = if ns == 1 {
-            f_il_affine(p, 0, 0, &h, &s, &mu)
+            f_il_affine(p, 0, 0, h, s, mu)
         } else {
-            f_il_affine(p, i, i, &h, &s, &mu)
+            f_il_affine(p, i, i, h, s, mu)
                 .scale(2.0 / (ns as f64 - 1.0))
-                .add(&f_il_affine(p, i, l, &h, &s, &mu))
-                .add(&f_il_affine(p, l, i, &h, &s, &mu))
+                .add(&f_il_affine(p, i, l, h, s, mu))
+                .add(&f_il_affine(p, l, i, h, s, mu))
         };
-        sdp.nsd(cond_name(ns, i, l), m.add(&rhs(&margin)));
+        sdp.nsd(cond_name(ns, i, l), m.add(&rhs));
     }
-    sdp.psd("H > 0", h.sub(&Affine::scaled_identity(n, delta)));
+    sdp.psd("H > 0", h.sub(&Affine::scaled_identity(n, p.delta)));
     sdp.psd(
         "mu > 0",
-        mu.sub(&Affine::constant(DMatrix::from_element(1, 1, delta))),
+        mu.sub(&Affine::constant(DMatrix::from_element(1, 1, p.delta))),
     );
+}
+
+/// The objective of `mode` and its normalisation; returns the note that names it.
+fn add_objective(
+    sdp: &mut Sdp,
+    mode: &Mode,
+    objective: Option<Objective>,
+    h: &Affine,
+    s: &[Affine],
+    margin: Option<&Affine>,
+) -> Vec<String> {
+    let n = h.nrows();
+    let one = |c: f64| Affine::constant(DMatrix::from_element(1, 1, c));
     let mut notes = Vec::new();
-    match objective {
-        Some(Objective::MinGain) => {
+    match (objective, mode) {
+        (Some(Objective::MinGain), _) => {
             // [[H, S_l'], [S_l, t I]] >= 0 and H >= I give K_l K_l' <= K_l H K_l' <= t I.
             let t = sdp.scalar();
             sdp.psd("min-gain H >= I", h.sub(&Affine::scaled_identity(n, 1.0)));
@@ -297,51 +343,55 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
                     format!("min-gain bound l={}", l + 1),
                     Affine::blocks(&[
                         vec![h.clone(), sl.t()],
-                        vec![sl.clone(), t.times_identity(nu)],
+                        vec![sl.clone(), t.times_identity(sl.nrows())],
                     ]),
                 );
             }
             sdp.minimize(&t);
             notes.push("objective min-gain: minimise t with [[H, S_l'], [S_l, t I]] >= 0, H >= I, so ||K_l||^2 <= t".into());
         }
-        Some(Objective::MaxMargin) => {
-            let d = margin.as_ref().expect("margin variable");
+        (Some(Objective::MaxMargin), _) => {
+            let d = margin.expect("margin variable");
             sdp.nsd(
                 "max-margin H <= 100 I",
-                h.sub(&Affine::scaled_identity(n, 100.0)),
+                h.sub(&Affine::scaled_identity(n, MAX_MARGIN_H)),
             );
-            sdp.nsd(
-                "max-margin d <= 1e3",
-                d.sub(&Affine::constant(DMatrix::from_element(1, 1, 1e3))),
-            );
+            sdp.nsd("max-margin d <= 1e3", d.sub(&one(MARGIN_CAP)));
             sdp.minimize(&d.scale(-1.0));
             notes.push(
                 "objective max-margin: maximise d with every (55) <= -d I, H <= 100 I".into(),
             );
         }
-        Some(Objective::Feasibility) => {
+        (Some(Objective::Feasibility), _) => {
             notes.push("objective feasibility: no objective, margin delta".into())
         }
-        None => match verify_margin {
-            Some(hb) => {
-                let d = margin.as_ref().expect("margin variable");
-                sdp.nsd(
-                    "verify-margin H <= h I",
-                    h.sub(&Affine::scaled_identity(n, hb)),
-                );
-                sdp.nsd(
-                    "verify-margin d <= 1e3",
-                    d.sub(&Affine::constant(DMatrix::from_element(1, 1, 1e3))),
-                );
-                sdp.minimize(&d.scale(-1.0));
-                notes.push(format!(
-                    "verify max-margin: S_l = K_l H, maximise d with every (55) <= -d I, H <= {hb:.4e} I"
-                ));
-            }
-            None => notes.push("verify: S_l = K_l H, find H > 0, mu > 0 with margin delta".into()),
-        },
+        (None, Mode::VerifyMaxMargin(_, hb)) => {
+            let d = margin.expect("margin variable");
+            sdp.nsd(
+                "verify-margin H <= h I",
+                h.sub(&Affine::scaled_identity(n, *hb)),
+            );
+            sdp.nsd("verify-margin d <= 1e3", d.sub(&one(MARGIN_CAP)));
+            sdp.minimize(&d.scale(-1.0));
+            notes.push(format!(
+                "verify max-margin: S_l = K_l H, maximise d with every (55) <= -d I, H <= {hb:.4e} I"
+            ));
+        }
+        (None, _) => notes.push("verify: S_l = K_l H, find H > 0, mu > 0 with margin delta".into()),
     }
-    let sol = sdp.solve();
+    notes
+}
+
+/// max-margin normalisation: the margin d of a homogeneous problem grows with H, so H is capped.
+const MAX_MARGIN_H: f64 = 100.0;
+/// Cap of the margin variable d (keeps the max-margin SDPs bounded).
+const MARGIN_CAP: f64 = 1e3;
+
+/// Build and solve (55)-(58); re-check with nalgebra.
+pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
+    let built = build(p, mode);
+    let sol = built.sdp.solve();
+    let objective = built.objective;
     let mut res = ControllerResult {
         mode: match mode {
             Mode::Synthesize(o) => format!("synthesize {}", objective_name(*o)),
@@ -351,41 +401,55 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
         objective,
         lambda: p.lambda,
         k8: p.k8,
-        delta,
+        delta: p.delta,
         block22: p.block22,
         status: sol.status,
         solver_status: sol.solver_status.clone(),
         iterations: sol.iterations,
         solve_time: sol.solve_time,
+        size: sol.size.clone(),
         h: None,
         mu: None,
         k: Vec::new(),
         gain_norms: Vec::new(),
         checks: Vec::new(),
-        notes,
+        notes: built.notes.clone(),
         passed: false,
     };
     if !sol.status.has_solution() {
         res.notes.extend(necessary_conditions(p));
         return res;
     }
-    let hv = sol.value(&h);
-    let muv = sol.scalar(&mu);
+    extract_gains(p, mode, &built, &sol, &mut res);
+    res
+}
+
+/// H, mu, K_l = S_l H^-1 from the solution, and the nalgebra re-check of every condition.
+fn extract_gains(
+    p: &ControllerProblem,
+    mode: &Mode,
+    built: &Built,
+    sol: &SdpSolution,
+    res: &mut ControllerResult,
+) {
+    let hv = sol.value(&built.h);
+    let muv = sol.scalar(&built.mu);
     let k: Vec<DMatrix<f64>> = match mode {
         Mode::Verify(k) | Mode::VerifyMaxMargin(k, _) => k.clone(),
         Mode::Synthesize(_) => {
             let Some(h_inv) = hv.clone().try_inverse() else {
                 res.notes.push("the returned H is singular".into());
-                return res;
+                return;
             };
-            s.iter().map(|sl| sol.value(sl) * &h_inv).collect()
+            built.s.iter().map(|sl| sol.value(sl) * &h_inv).collect()
         }
     };
-    if let Some(d) = &margin {
+    if let Some(d) = &built.margin {
         let dv = sol.scalar(d);
-        if dv < delta {
+        if dv < p.delta {
             res.notes.push(format!(
-                "max-margin: best margin d = {dv:e} < delta = {delta:e}"
+                "max-margin: best margin d = {dv:e} < delta = {:e}",
+                p.delta
             ));
         }
     }
@@ -395,7 +459,6 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
     res.h = Some(hv);
     res.mu = Some(muv);
     res.k = k;
-    res
 }
 
 /// Re-check every (55) instance, H > 0 and mu > 0 with `S_l = K_l H` recomputed from the gains.

@@ -15,6 +15,9 @@ pub enum DesignError {
     /// The controller LMIs (55)-(58) have no solution (or the solver could not find one).
     #[error("controller LMIs (55)-(58) at lambda = {lambda}: {reason}")]
     ControllerInfeasible { lambda: f64, reason: String },
+    /// The SDP would need more memory than the limit (estimated before it is built).
+    #[error("design too large: {0}")]
+    TooLarge(String),
     /// The options ask for something the model does not have.
     #[error("options: {0}")]
     Options(String),

@@ -207,7 +207,11 @@ pub struct SdpSolution {
     pub x: Vec<f64>,
     pub objective: f64,
     pub iterations: u32,
+    /// clarabel's setup and solve (s).
     pub solve_time: f64,
+    /// Building the conic data from the LMIs (s).
+    pub build_time: f64,
+    pub size: SdpSize,
 }
 
 impl SdpSolution {
@@ -336,79 +340,210 @@ impl Sdp {
         self.solve_filtered(|_| true)
     }
 
+    /// The conic sizes of the problem clarabel would get, without building it.
+    pub fn size(&self) -> SdpSize {
+        let mut z = SdpSize {
+            vars: self.nvars,
+            ..SdpSize::default()
+        };
+        for l in &self.lmis {
+            let (r, c) = l.m.shape();
+            match (l.equality, r) {
+                (true, _) => z.zero += r * c,
+                (false, 1) => z.nonneg += 1,
+                (false, d) => z.psd.push(d),
+            }
+        }
+        z
+    }
+
     /// Solve with only the constraints whose name passes `keep` (for infeasibility diagnosis).
     pub fn solve_filtered(&self, keep: impl Fn(&str) -> bool) -> SdpSolution {
+        let t0 = std::time::Instant::now();
+        let conic = self.conic(keep);
+        let build_time = t0.elapsed().as_secs_f64();
+        let mut sol = conic.solve();
+        sol.build_time = build_time;
+        sol
+    }
+
+    /// The conic problem exactly as clarabel gets it, as JSON (for solving it elsewhere:
+    /// bench/python/conic_solve.py): `vars`, `rows`, A as triplets `a_rows`, `a_cols`,
+    /// `a_vals`, `b`, `q`, `cones` (`{"kind": "zero" | "nonneg" | "psd", "size": k}`, in row order;
+    /// a psd cone of side k takes k(k+1)/2 rows, svec order).
+    pub fn conic_json(&self) -> serde_json::Value {
+        let c = self.conic(|_| true);
+        let cones: Vec<serde_json::Value> = c
+            .cones
+            .iter()
+            .map(|k| {
+                let (kind, size) = match k {
+                    SupportedConeT::ZeroConeT(n) => ("zero", *n),
+                    SupportedConeT::NonnegativeConeT(n) => ("nonneg", *n),
+                    SupportedConeT::PSDTriangleConeT(n) => ("psd", *n),
+                    _ => unreachable!("the builder makes no other cone"),
+                };
+                serde_json::json!({"kind": kind, "size": size})
+            })
+            .collect();
+        serde_json::json!({
+            "vars": c.nvars,
+            "rows": c.rows,
+            "a_rows": c.ri,
+            "a_cols": c.ci,
+            "a_vals": c.vals,
+            "b": c.b,
+            "q": c.q,
+            "cones": cones,
+        })
+    }
+
+    /// clarabel's form `min q'x, A x + s = b, s in K` of the kept constraints.
+    fn conic(&self, keep: impl Fn(&str) -> bool) -> Conic {
         let n = self.nvars;
-        let (mut ri, mut ci, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-        let mut b = Vec::new();
-        let mut cones = Vec::new();
-        let mut row = 0;
-        let sqrt2 = std::f64::consts::SQRT_2;
+        let mut c = Conic {
+            nvars: n,
+            size: SdpSize {
+                vars: n,
+                ..SdpSize::default()
+            },
+            ..Conic::default()
+        };
         for lmi in self.lmis.iter().filter(|l| keep(&l.name)) {
             if lmi.equality {
-                // s = b - A x = vec(M(x)) in the zero cone.
-                let (nr, nc) = lmi.m.shape();
-                for c in 0..nc {
-                    for r in 0..nr {
-                        b.push(lmi.m.constant[(r, c)]);
-                        for (k, m) in &lmi.m.terms {
-                            if m[(r, c)] != 0.0 {
-                                ri.push(row);
-                                ci.push(*k);
-                                vals.push(-m[(r, c)]);
-                            }
-                        }
-                        row += 1;
-                    }
-                }
-                cones.push(SupportedConeT::ZeroConeT(nr * nc));
-                continue;
-            }
-            let d = lmi.m.nrows();
-            for c in 0..d {
-                for r in 0..=c {
-                    let w = if r == c { 1.0 } else { sqrt2 };
-                    b.push(w * lmi.m.constant[(r, c)]);
-                    for (k, m) in &lmi.m.terms {
-                        let v = m[(r, c)];
-                        if v != 0.0 {
-                            ri.push(row);
-                            ci.push(*k);
-                            vals.push(-w * v);
-                        }
-                    }
-                    row += 1;
-                }
-            }
-            cones.push(if d == 1 {
-                SupportedConeT::NonnegativeConeT(1)
+                c.push_equality(&lmi.m);
             } else {
-                SupportedConeT::PSDTriangleConeT(d)
-            });
-        }
-        let a = CscMatrix::new_from_triplets(row, n, ri, ci, vals);
-        let p = CscMatrix::zeros((n, n));
-        let mut q = vec![0.0; n];
-        for (k, v) in &self.objective {
-            q[*k] = *v;
-        }
-        let settings = DefaultSettings {
-            verbose: false,
-            max_iter: 500,
-            ..DefaultSettings::default()
-        };
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
-            Ok(s) => s,
-            Err(e) => {
-                return SdpSolution {
-                    status: SdpStatus::Failed,
-                    solver_status: format!("setup error: {e}"),
-                    x: vec![0.0; n],
-                    objective: f64::NAN,
-                    iterations: 0,
-                    solve_time: 0.0,
-                }
+                c.push_psd(&lmi.m);
             }
+        }
+        c.q = vec![0.0; n];
+        for (k, v) in &self.objective {
+            c.q[*k] = *v;
+        }
+        c
+    }
+}
+
+/// The sizes of one conic problem: what memory and time grow with.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SdpSize {
+    /// Scalar decision variables (columns of A).
+    pub vars: usize,
+    /// Rows of the zero cone (equalities).
+    pub zero: usize,
+    /// Rows of the nonnegative cone (1 x 1 constraints).
+    pub nonneg: usize,
+    /// Side of each PSD cone.
+    pub psd: Vec<usize>,
+}
+
+impl SdpSize {
+    /// Rows of A: one per cone entry (a d x d PSD cone has d(d+1)/2).
+    pub fn rows(&self) -> usize {
+        self.zero + self.nonneg + self.psd.iter().map(|d| d * (d + 1) / 2).sum::<usize>()
+    }
+}
+
+/// Cones of this side and larger are solved with faer's supernodal LDL instead of QDLDL: their
+/// dense KKT blocks (side^4 / 4 entries) are where the time goes, and faer factors them 3x
+/// faster from n_x = 12 (side 36) on; below, QDLDL is as fast and keeps the small designs (the
+/// examples) exactly as they were (BENCHMARKS.md, "Design at scale").
+const FAER_FROM_SIDE: usize = 30;
+
+/// clarabel's defaults (tolerances 1e-8, presolve, equilibration, chordal decomposition with
+/// clique-graph merging) except the iteration limit and the direct solver.
+fn settings(size: &SdpSize) -> DefaultSettings<f64> {
+    let big = size.psd.iter().copied().max().unwrap_or(0) >= FAER_FROM_SIDE;
+    DefaultSettings {
+        verbose: false,
+        max_iter: 500,
+        direct_solve_method: if big { "faer" } else { "qdldl" }.to_string(),
+        ..DefaultSettings::default()
+    }
+}
+
+/// The conic data handed to clarabel.
+#[derive(Debug, Default)]
+struct Conic {
+    nvars: usize,
+    rows: usize,
+    ri: Vec<usize>,
+    ci: Vec<usize>,
+    vals: Vec<f64>,
+    b: Vec<f64>,
+    q: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    size: SdpSize,
+}
+
+impl Conic {
+    /// `s = b - A x = vec(M(x))` in the zero cone.
+    fn push_equality(&mut self, m: &Affine) {
+        let (nr, nc) = m.shape();
+        for c in 0..nc {
+            for r in 0..nr {
+                self.push_row(m, r, c, 1.0);
+            }
+        }
+        self.cones.push(SupportedConeT::ZeroConeT(nr * nc));
+        self.size.zero += nr * nc;
+    }
+
+    /// `s = svec(M(x))`: upper triangle, column by column, off-diagonals times sqrt(2).
+    fn push_psd(&mut self, m: &Affine) {
+        let d = m.nrows();
+        for c in 0..d {
+            for r in 0..=c {
+                let w = if r == c {
+                    1.0
+                } else {
+                    std::f64::consts::SQRT_2
+                };
+                self.push_row(m, r, c, w);
+            }
+        }
+        if d == 1 {
+            self.cones.push(SupportedConeT::NonnegativeConeT(1));
+            self.size.nonneg += 1;
+        } else {
+            self.cones.push(SupportedConeT::PSDTriangleConeT(d));
+            self.size.psd.push(d);
+        }
+    }
+
+    /// One row: `b = w M0[r, c]`, `A[row, k] = -w M_k[r, c]`.
+    fn push_row(&mut self, m: &Affine, r: usize, c: usize, w: f64) {
+        self.b.push(w * m.constant[(r, c)]);
+        for (k, t) in &m.terms {
+            let v = t[(r, c)];
+            if v != 0.0 {
+                self.ri.push(self.rows);
+                self.ci.push(*k);
+                self.vals.push(-w * v);
+            }
+        }
+        self.rows += 1;
+    }
+
+    fn solve(self) -> SdpSolution {
+        let n = self.nvars;
+        crate::blas::single_thread();
+        let a = CscMatrix::new_from_triplets(self.rows, n, self.ri, self.ci, self.vals);
+        let p = CscMatrix::zeros((n, n));
+        let settings = settings(&self.size);
+        let failed = |why: String, size: SdpSize| SdpSolution {
+            status: SdpStatus::Failed,
+            solver_status: why,
+            x: vec![0.0; n],
+            objective: f64::NAN,
+            iterations: 0,
+            solve_time: 0.0,
+            build_time: 0.0,
+            size,
+        };
+        let mut solver = match DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, settings) {
+            Ok(s) => s,
+            Err(e) => return failed(format!("setup error: {e}"), self.size),
         };
         solver.solve();
         let sol = &solver.solution;
@@ -429,6 +564,8 @@ impl Sdp {
             objective: sol.obj_val,
             iterations: sol.iterations,
             solve_time: sol.solve_time,
+            build_time: 0.0,
+            size: self.size,
         }
     }
 }

@@ -13,7 +13,7 @@
 //! minimise tr P11 + tr P21. Strict inequalities get the margin delta.
 
 use crate::linalg::{lyapunov, max_real_eig, norm2};
-use crate::lmi::{Affine, Sdp, SdpStatus};
+use crate::lmi::{Affine, Sdp, SdpSize, SdpStatus};
 use crate::recheck::{self, Check};
 use crate::transform::{Blocks, Transform};
 use nalgebra::DMatrix;
@@ -154,6 +154,10 @@ pub struct ObserverResult {
     pub necessary: Vec<String>,
     pub status: SdpStatus,
     pub solver_status: String,
+    /// The SDP's sizes, clarabel's iterations and solve time (s) of the full (47).
+    pub size: SdpSize,
+    pub iterations: u32,
+    pub solve_time: f64,
     pub certificate: Option<ObserverCertificate>,
     /// Re-check at the certificate, in the proof's order.
     pub checks: Vec<Check>,
@@ -327,6 +331,9 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
         necessary,
         status: sol.status,
         solver_status: sol.solver_status.clone(),
+        size: sol.size.clone(),
+        iterations: sol.iterations,
+        solve_time: sol.solve_time,
         certificate: None,
         checks: Vec::new(),
         first_failure: None,

@@ -4,9 +4,9 @@ mod common;
 
 use nalgebra::DMatrix;
 use ts_design::linalg::{mat, max_real_eig};
-use ts_design::synthetic::random_model;
 use ts_design::{design, DesignError, DesignOptions, Transform};
 use ts_model::file::parse_model;
+use ts_model::synthetic::random_model;
 use ts_model::TsModel;
 
 fn three_state() -> TsModel {

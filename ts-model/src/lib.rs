@@ -15,6 +15,8 @@ pub mod model;
 pub mod psi;
 pub mod regular_file;
 pub mod runtime;
+#[cfg(feature = "synthetic")]
+pub mod synthetic;
 
 pub use model::TsModel;
 

@@ -1,5 +1,5 @@
 //! Section 4 of BENCHMARKS.md: design time and step time as the model grows, s = 2..64 rules,
-//! n_x = 2..20 states, n_y = 1..4 outputs (tsfmu_bench::synth models), with fitted power laws.
+//! n_x = 2..20 states, n_y = 1..4 outputs (ts_model::synthetic models), with fitted power laws.
 
 use crate::{Ctx, Section};
 use anyhow::Result;
@@ -7,8 +7,8 @@ use serde_json::json;
 use std::time::Instant;
 use ts_design::{design, DesignOptions};
 use ts_model::runtime::{Injection, ObserverController};
+use ts_model::synthetic::{self, Memberships};
 use ts_model::TsModel;
-use tsfmu_bench::synth;
 use tsfmu_bench::timing::{adaptive_secs, loglog_slope};
 
 #[derive(clap::Args)]
@@ -72,10 +72,14 @@ fn step_ns(m: &TsModel, oc: &mut ObserverController) -> Result<f64, String> {
 fn point(series: &'static str, x: usize, nx: usize, ny: usize, s: usize) -> Point {
     let opts = DesignOptions::default();
     // A random model may have no certificate: the next seeds are tried (named in the note).
-    let (mut m, mut t0, mut first, mut seed) =
-        (synth::model(nx, ny, s, 1), Instant::now(), None, 1);
+    let (mut m, mut t0, mut first, mut seed) = (
+        synthetic::model(nx, ny, s, 1, Memberships::Sinusoidal),
+        Instant::now(),
+        None,
+        1,
+    );
     for sd in 1..=4u64 {
-        m = synth::model(nx, ny, s, sd);
+        m = synthetic::model(nx, ny, s, sd, Memberships::Sinusoidal);
         t0 = Instant::now();
         let d = design(&m, &opts);
         seed = sd;
@@ -180,7 +184,9 @@ fn law(xs: &[f64], ys: &[f64]) -> (f64, Vec<f64>) {
 }
 
 fn report(pts: &[Point]) -> Section {
-    let mut md = String::from("### 4. Scaling (random models, tsfmu_bench::synth, seed 1)\n\n");
+    let mut md = String::from(
+        "### 4. Scaling (random models, ts_model::synthetic, sinusoidal memberships, seed 1)\n\n",
+    );
     md += "| series | x | n_x | n_y | s | design [ms] | certified | step [ns] |\n\
            |---|---|---|---|---|---|---|---|\n";
     for p in pts {

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Design at scale, side by side (BENCHMARKS.md, "Design at scale"; issue 14).
+
+For each point (n_x, s) of the grid, in one run:
+  tsfmu      target/release/examples/design_point NX 1 S 1 sin --json --conic P.json: the whole
+             certified design in-process (bounds, (47), (55)-(58), margin verification, h_max,
+             re-check), its controller SDP written to P.json exactly as clarabel got it;
+  clarabel, cvxpy-clarabel, cvxpy-scs   bench/python/conic_solve.py on P.json: the identical
+             LMI set, each in its own process (time, iterations, status, re-check, max RSS).
+Each peer has a time limit (--timeout, default 120 s); a peer over it is reported as "timeout".
+Prints a markdown table and writes target/bench/scale.json.
+Usage: scale_bench.py [--nx 2,4,8,12,16,20] [--s 2,4,8,16,32,64] [--timeout 120] [--smoke]
+  (the grid is the n_x series at s = 2 and the s series at n_x = 2)
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PY = sys.executable
+PEERS = ["clarabel", "cvxpy-clarabel", "cvxpy-scs"]
+
+
+def run(cmd, timeout):
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    except subprocess.TimeoutExpired:
+        return None, time.perf_counter() - t0, "timeout"
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        return None, wall, (p.stderr.strip().splitlines() or ["exit %d" % p.returncode])[-1]
+    return json.loads(p.stdout.strip().splitlines()[-1]), wall, None
+
+
+def point(nx, s, timeout, out):
+    conic = out / f"conic_nx{nx}_s{s}.json"
+    exe = str(ROOT / "target/release/examples/design_point")
+    r, wall, err = run([exe, str(nx), "1", str(s), "1", "sin", "--json", "--conic", str(conic)], timeout)
+    row = {"nx": nx, "s": s, "tsfmu": r, "tsfmu_wall_s": wall, "tsfmu_error": err, "peers": {}}
+    if r is None or not conic.exists():
+        return row
+    for peer in PEERS:
+        pr, pwall, perr = run([PY, str(ROOT / "bench/python/conic_solve.py"), str(conic), peer], timeout)
+        row["peers"][peer] = {"result": pr, "wall_s": pwall, "error": perr}
+    conic.unlink()
+    return row
+
+
+def fmt_t(x):
+    return "-" if x is None else (f"{x:.3g}" if x < 100 else f"{x:.0f}")
+
+
+def table(rows):
+    head = (
+        "| n_x | s | tsfmu design [s] | its controller SDP: rows, PSD cones, it, solve [s] | certified | RSS [MB] "
+        "| clarabel (py) solve [s], it | cvxpy+Clarabel solve / total [s], it, re-check | cvxpy+SCS solve / total [s], it, re-check | RSS py [MB] |"
+    )
+    lines = [head, "|" + " --- |" * 10]
+    for r in rows:
+        t = r["tsfmu"]
+        if t is None:
+            lines.append(f"| {r['nx']} | {r['s']} | {r['tsfmu_error']} | | | | | | | |")
+            continue
+        c = t["sdps"][0]
+        cones = c["size"]["psd"]
+        big = max(cones) if cones else 0
+        ctrl = f"{c['rows']}, {cones.count(big)}x{big} + {len(cones) - cones.count(big)}, {c['iterations']}, {fmt_t(c['solve_s'])}"
+        cells = []
+        rss = []
+        for peer in PEERS:
+            p = r["peers"].get(peer, {})
+            pr = p.get("result")
+            if pr is None:
+                cells.append(p.get("error") or "-")
+                continue
+            rss.append(pr["max_rss_kb"] / 1024)
+            ok = "pass" if pr["recheck"] else f"FAIL ({pr['min_eig']:.1e})"
+            if peer == "clarabel":
+                cells.append(f"{fmt_t(pr['solve_s'])}, {pr['iterations']} ({pr['status']})")
+            else:
+                cells.append(f"{fmt_t(pr['solve_s'])} / {fmt_t(pr['total_s'])}, {pr['iterations']}, {ok} ({pr['status']})")
+        lines.append(
+            f"| {r['nx']} | {r['s']} | {fmt_t(t['design_s'])} | {ctrl} | {'yes' if t['passed'] else 'no'} "
+            f"| {t['max_rss_kb'] / 1024:.0f} | {' | '.join(cells)} | {', '.join(f'{x:.0f}' for x in rss)} |"
+        )
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--nx", default="2,4,8,12,16,20")
+    ap.add_argument("--s", default="2,4,8,16,32,64")
+    ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--smoke", action="store_true", help="n_x = 2, 4 and s = 2, 4 only")
+    a = ap.parse_args()
+    nxs = [2, 4] if a.smoke else [int(v) for v in a.nx.split(",")]
+    ss = [2, 4] if a.smoke else [int(v) for v in a.s.split(",")]
+    out = ROOT / "target/bench"
+    out.mkdir(parents=True, exist_ok=True)
+    grid = [(nx, 2) for nx in nxs] + [(2, s) for s in ss if s != 2]
+    rows = []
+    for nx, s in grid:
+        r = point(nx, s, a.timeout, out)
+        rows.append(r)
+        t = r["tsfmu"]
+        print(f"n_x {nx} s {s}: tsfmu {fmt_t(t['design_s']) if t else r['tsfmu_error']}", file=sys.stderr)
+    (out / "scale.json").write_text(json.dumps(rows, indent=1))
+    print(table(rows))
+    bad = [
+        (r["nx"], r["s"], peer)
+        for r in rows
+        for peer, p in r["peers"].items()
+        if p.get("result") and r["tsfmu"]["passed"] and peer == "clarabel" and not p["result"]["recheck"]
+    ]
+    if a.smoke and (any(r["tsfmu"] is None or not r["tsfmu"]["passed"] for r in rows) or bad):
+        sys.exit(f"smoke: a point failed: {bad or [r['tsfmu_error'] for r in rows]}")
+
+
+if __name__ == "__main__":
+    main()

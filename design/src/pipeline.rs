@@ -1,0 +1,493 @@
+//! [`design`] as named steps, in the proof's order: sizes, transformation, bounds, observer,
+//! controller, published gains, the gain sets, failures, certificate, assembly.
+
+use crate::bounds::{self, BoundsChoice, BoundsReport};
+use crate::controller::{self, ControllerProblem, ControllerResult, Mode};
+use crate::linalg::{self, to_rows};
+use crate::observer::{self, ObserverData, ObserverGains, ObserverResult, Reading};
+use crate::transform::{DominantModel, Transform};
+use crate::{certificate, report, sampled, size, Design, DesignError, DesignOptions, Stage};
+use nalgebra::DMatrix;
+use std::time::Instant;
+use ts_model::design_file::{digest, ControllerGains, DesignFile, GainSource, FORMAT};
+use ts_model::model::{Objective, PublishedGains};
+use ts_model::TsModel;
+
+/// Design the observer (32)/(47) and the controller (55)-(58) for `model`.
+///
+/// Errors: the model does not fit the method (no T of (10), sizes), its SDP would need more
+/// memory than [`DesignOptions::max_memory_gb`], the bounds cannot be evaluated, or the
+/// controller LMIs have no solution. A design whose observer conditions or re-checks fail is
+/// returned with [`Design::passed`] false (the CLI must exit non-zero).
+pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignError> {
+    let mut clock = Clock::default();
+    let (lambda, a_s) = check_sizes(model, opts)?;
+    let tr = Transform::new(&model.c, &model.r)?;
+    let dom = DominantModel::new(model, &tr)?;
+    let g = observer::gains(&tr, &dom.blocks, &a_s);
+    clock.lap("sizes, T (10), dominant model, (32)");
+
+    let bounds = choose_bounds(model, &tr, &dom, opts)?;
+    clock.lap("bounds a posteriori");
+
+    let published_g = published_observer_gains(model, &g)?;
+    let exported_g = if opts.use_published_gains {
+        &published_g
+    } else {
+        &g
+    };
+    let observer_data = observer_data(model, &tr, &dom, exported_g, &bounds, lambda, opts)?;
+    let observer = observer::solve(&observer_data);
+    clock.lap("observer (47)");
+
+    let problem = ControllerProblem {
+        rules: model
+            .rules
+            .iter()
+            .map(|r| (r.a.clone(), r.b.clone()))
+            .collect(),
+        t: tr.t.clone(),
+        w: tr.w.clone(),
+        lambda,
+        k8: bounds.used.k8,
+        delta: opts.delta,
+        block22: opts.block22,
+    };
+    let objective = opts.objective.unwrap_or(model.design.objective);
+    let ctrl = solve_controller(&problem, objective);
+    clock.lap("controller (55)-(58)");
+
+    let mut failures = bound_failures(&bounds, opts.reading);
+    failures.extend(observer_failures(&observer, &bounds));
+    if !ctrl.status.has_solution() {
+        let reason = infeasible_reason(&ctrl, opts.delta, bounds.used.k8);
+        if failures.is_empty() {
+            return Err(DesignError::ControllerInfeasible { lambda, reason });
+        }
+        // The observer (earlier in the proof) already fails: report it first.
+        failures.push(format!(
+            "controller LMIs (55)-(58) at lambda = {lambda}: {reason}"
+        ));
+    }
+    let verification = verify_published(model, &problem, opts)?;
+    clock.lap("published K verified");
+
+    let p21 = observer.p21_for_runtime(&observer_data.a_s);
+    let (gains, alternatives) = gain_sets(model, opts, &g, &published_g, &ctrl.k, &p21);
+    collect_failures(&ctrl, verification.as_ref(), lambda, &mut failures);
+
+    let exported_ctrl = if opts.use_published_gains {
+        verification.as_ref().expect("verified above")
+    } else {
+        &ctrl
+    };
+    let margin_verification = verify_margin(&problem, exported_ctrl);
+    clock.lap("margin of the exported K");
+    let exported_ctrl = margin_verification.as_ref().unwrap_or(exported_ctrl);
+    let h_max = sampling_limits(model, &tr, exported_g, exported_ctrl);
+    clock.lap("h_max of the sampled loop");
+    let certificate = certificate::Certificate::new(
+        model,
+        &tr,
+        &observer_data,
+        &observer,
+        exported_ctrl,
+        &bounds,
+        &failures,
+        h_max,
+    );
+    let margin_verified = certificate.margin.is_some() && margin_verification.is_some();
+    let mut d = Design {
+        file: DesignFile {
+            format: FORMAT,
+            model: model.name.clone(),
+            model_digest: digest(model.source.as_bytes()),
+            gains,
+            alternatives,
+            report: serde_json::Value::Null,
+        },
+        model_name: model.name.clone(),
+        lambda,
+        transform: tr,
+        dominant: dom,
+        a_s,
+        gains32: g,
+        bounds,
+        observer,
+        controller: ctrl,
+        verification,
+        observer_data,
+        certificate,
+        margin_verified,
+        margin_verification,
+        failures,
+        profile: Vec::new(),
+    };
+    d.file.report = report::json(&d);
+    clock.lap("certificate and report");
+    d.profile = clock.stages;
+    Ok(d)
+}
+
+/// Wall time of each step, for [`Design::profile`].
+#[derive(Default)]
+struct Clock {
+    last: Option<Instant>,
+    stages: Vec<Stage>,
+}
+
+impl Clock {
+    fn lap(&mut self, name: &'static str) {
+        let now = Instant::now();
+        // The first lap starts when the clock is first read: at the start of design().
+        let start = *self.last.get_or_insert(now);
+        self.stages.push(Stage {
+            name,
+            seconds: (now - start).as_secs_f64(),
+        });
+        self.last = Some(now);
+    }
+}
+
+/// Shapes, lambda and the SDP size guard; returns lambda and A_j^s.
+fn check_sizes(model: &TsModel, opts: &DesignOptions) -> Result<(f64, DMatrix<f64>), DesignError> {
+    let (nx, ny, nu, ns) = (model.nx(), model.ny(), model.nu(), model.s());
+    if ns == 0 {
+        return Err(DesignError::Input("the model has no rules".into()));
+    }
+    for (i, r) in model.rules.iter().enumerate() {
+        check_shape(&format!("rule {} A", i + 1), &r.a, (nx, nx))?;
+        check_shape(&format!("rule {} B", i + 1), &r.b, (nx, nu))?;
+    }
+    let a_s = model.design.a_s.clone();
+    check_shape("design.a_s (A_j^s)", &a_s, (ny, ny))?;
+    let lambda = opts.lambda.unwrap_or(model.design.lambda);
+    if !(lambda > 0.0 && lambda.is_finite()) {
+        return Err(DesignError::Options(format!(
+            "lambda = {lambda} must be positive"
+        )));
+    }
+    size::check(model, opts)?;
+    Ok((lambda, a_s))
+}
+
+fn check_shape(what: &str, m: &DMatrix<f64>, shape: (usize, usize)) -> Result<(), DesignError> {
+    if m.shape() != shape {
+        return Err(DesignError::Input(format!(
+            "{what} is {}x{}, expected {}x{}",
+            m.nrows(),
+            m.ncols(),
+            shape.0,
+            shape.1
+        )));
+    }
+    Ok(())
+}
+
+/// Computed where they can be (k2..k5 always: vertices), stated elsewhere.
+fn choose_bounds(
+    model: &TsModel,
+    tr: &Transform,
+    dom: &DominantModel,
+    opts: &DesignOptions,
+) -> Result<BoundsReport, DesignError> {
+    let choice = opts.bounds.unwrap_or(BoundsChoice::Computed);
+    let computed = bounds::compute(model, tr, dom)?;
+    Ok(bounds::compare(&model.bounds, &computed, choice))
+}
+
+/// The model's published G1, G2 where given, else those of (32).
+fn published_observer_gains(
+    model: &TsModel,
+    g: &ObserverGains,
+) -> Result<ObserverGains, DesignError> {
+    let (nx, ny) = (model.nx(), model.ny());
+    let mut out = g.clone();
+    if let Some(p) = &model.published {
+        if let Some(g1) = &p.g1 {
+            check_shape("published G1", g1, (nx, ny))?;
+            out.g1 = g1.clone();
+        }
+        if let Some(g2) = &p.g2 {
+            check_shape("published G2", g2, (nx, ny))?;
+            out.g2 = g2.clone();
+        }
+    }
+    Ok(out)
+}
+
+/// (55)-(58) with the objective; when the objective's normalisation (H >= I, H <= 100 I) is
+/// what is infeasible, the feasibility problem instead (with a note).
+fn solve_controller(problem: &ControllerProblem, objective: Objective) -> ControllerResult {
+    let ctrl = controller::solve(problem, &Mode::Synthesize(objective));
+    if ctrl.status.has_solution() || objective == Objective::Feasibility {
+        return ctrl;
+    }
+    let mut feas = controller::solve(problem, &Mode::Synthesize(Objective::Feasibility));
+    if !feas.status.has_solution() {
+        return ctrl;
+    }
+    feas.notes.push(format!(
+        "objective {} had no solution ({}): its normalisation is infeasible; used feasibility",
+        controller::objective_name(objective),
+        ctrl.solver_status
+    ));
+    feas
+}
+
+fn infeasible_reason(ctrl: &ControllerResult, delta: f64, k8: f64) -> String {
+    let mut reason = format!(
+        "solver status {} ({:?}) with margin delta = {delta:e}, k8 = {k8}",
+        ctrl.solver_status, ctrl.status
+    );
+    for n in &ctrl.notes {
+        reason.push_str("; ");
+        reason.push_str(n);
+    }
+    reason
+}
+
+/// The published K_l verified at lambda, when asked for (or exported).
+fn verify_published(
+    model: &TsModel,
+    problem: &ControllerProblem,
+    opts: &DesignOptions,
+) -> Result<Option<ControllerResult>, DesignError> {
+    if !(opts.verify_gains || opts.use_published_gains) {
+        return Ok(None);
+    }
+    let p = published_k(model)?;
+    Ok(Some(controller::solve(problem, &Mode::Verify(p.k.clone()))))
+}
+
+/// The published gains, with one K_l of the right shape per rule.
+fn published_k(model: &TsModel) -> Result<&PublishedGains, DesignError> {
+    let (nx, nu, ns) = (model.nx(), model.nu(), model.s());
+    let p = model.published.as_ref().ok_or_else(|| {
+        DesignError::Options(format!(
+            "model {} has no published gains to verify or use",
+            model.name
+        ))
+    })?;
+    if p.k.len() != ns {
+        return Err(DesignError::Input(format!(
+            "published: {} K matrices for {ns} rules",
+            p.k.len()
+        )));
+    }
+    for (l, kl) in p.k.iter().enumerate() {
+        check_shape(&format!("published K_{}", l + 1), kl, (nu, nx))?;
+    }
+    Ok(p)
+}
+
+fn controller_gains(
+    source: GainSource,
+    g: &ObserverGains,
+    k: &[DMatrix<f64>],
+    alpha: f64,
+    p21: &DMatrix<f64>,
+) -> ControllerGains {
+    ControllerGains {
+        source,
+        g1: to_rows(&g.g1),
+        g2: to_rows(&g.g2),
+        k: k.iter().map(to_rows).collect(),
+        alpha,
+        p21: to_rows(p21),
+    }
+}
+
+/// The gains exported and the alternatives written next to them (designed vs published).
+fn gain_sets(
+    model: &TsModel,
+    opts: &DesignOptions,
+    g: &ObserverGains,
+    published_g: &ObserverGains,
+    designed_k: &[DMatrix<f64>],
+    p21: &DMatrix<f64>,
+) -> (ControllerGains, Vec<ControllerGains>) {
+    let alpha = model.design.alpha;
+    let designed = controller_gains(GainSource::Designed, g, designed_k, alpha, p21);
+    let published = match &model.published {
+        Some(p) if p.k.len() == model.s() => Some(controller_gains(
+            GainSource::Published,
+            published_g,
+            &p.k,
+            alpha,
+            p21,
+        )),
+        _ => None,
+    };
+    if opts.use_published_gains {
+        (
+            published.expect("checked by verify_published"),
+            vec![designed],
+        )
+    } else {
+        (designed, published.into_iter().collect())
+    }
+}
+
+/// The controller's failed re-checks and the published K's verdict.
+fn collect_failures(
+    ctrl: &ControllerResult,
+    verification: Option<&ControllerResult>,
+    lambda: f64,
+    failures: &mut Vec<String>,
+) {
+    if ctrl.status.has_solution() && !ctrl.passed {
+        failures.extend(ctrl.checks.iter().filter(|c| !c.passed).map(|c| {
+            format!(
+                "controller re-check {}: {} fails, value {:e}",
+                c.name, c.requirement, c.value
+            )
+        }));
+        if ctrl.checks.is_empty() {
+            failures.push("controller re-check failed".into());
+        }
+    }
+    if let Some(v) = verification.filter(|v| !v.passed) {
+        let bad: Vec<String> = v
+            .checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| format!("{} = {:e}", c.name, c.value))
+            .collect();
+        failures.push(format!(
+            "published K not certified at lambda = {lambda} ({}){}{}",
+            v.solver_status,
+            if bad.is_empty() { "" } else { ": " },
+            bad.join(", ")
+        ));
+    }
+}
+
+/// The certificate's H, mu: the largest margin for the exported K (an objective's own
+/// normalisation, e.g. min-gain's, leaves a margin of about delta). None: use the design's.
+fn verify_margin(
+    problem: &ControllerProblem,
+    exported: &ControllerResult,
+) -> Option<ControllerResult> {
+    let h = exported.h.as_ref().filter(|_| exported.passed)?;
+    let hb = linalg::norm2(h).max(1.0);
+    let v = controller::solve(problem, &Mode::VerifyMaxMargin(exported.k.clone(), hb));
+    v.passed.then_some(v)
+}
+
+/// (c) of docs/certificate.md, section 5, for both coupling orders of the master.
+fn sampling_limits(
+    model: &TsModel,
+    tr: &Transform,
+    g: &ObserverGains,
+    ctrl: &ControllerResult,
+) -> Option<(Option<f64>, Option<f64>)> {
+    if ctrl.k.len() != model.s() {
+        return None;
+    }
+    let dt = ts_model::runtime::observer::DEFAULT_DT;
+    let hm = |c| sampled::h_max_coupled(model, tr, &g.g1, &ctrl.k, dt, c);
+    Some((
+        hm(sampled::Coupling::GaussSeidel),
+        hm(sampled::Coupling::Jacobi),
+    ))
+}
+
+/// The observer conditions' data for the exported gains G1, G2 (docs/certificate.md, section 0).
+fn observer_data(
+    model: &TsModel,
+    tr: &Transform,
+    dom: &DominantModel,
+    g: &ObserverGains,
+    bounds: &BoundsReport,
+    lambda: f64,
+    opts: &DesignOptions,
+) -> Result<ObserverData, DesignError> {
+    let (n1, ny) = (tr.n1, tr.ny);
+    let tg2 = &tr.t * &g.g2;
+    let mut want = DMatrix::zeros(n1 + ny, ny);
+    want.rows_mut(n1, ny).fill_with_identity();
+    if (&tg2 - &want).amax() > 1e-9 * g.g2.amax().max(1.0) {
+        return Err(DesignError::Input(format!(
+            "G2 = {} gives T G2 = {}, not [0; I]: the injection (19) would enter the unmeasured \
+             error e_v^11 and no condition of the Theorem covers that",
+            linalg::fmt_rows(&g.g2),
+            linalg::fmt_rows(&tg2)
+        )));
+    }
+    let tg1 = &tr.t * &g.g1;
+    let b = &dom.blocks;
+    let d12 = &b.a12 - tg1.rows(0, n1);
+    let a_s = &b.a22 - tg1.rows(n1, ny);
+    let k = bounds.used;
+    let cr = linalg::norm2(&(&model.c * &model.r));
+    let xi21 = match opts.reading {
+        Reading::Sound if k.k1 == 0.0 || cr == 0.0 => 0.0,
+        Reading::Sound => cr * k.k1 * bounds.y_max.unwrap_or(f64::INFINITY),
+        Reading::Paper => 0.0,
+    };
+    Ok(ObserverData {
+        a11: b.a11.clone(),
+        a21: b.a21.clone(),
+        a_s,
+        omega: tr.omega.clone(),
+        k3e: k.k3 + linalg::norm2(&d12),
+        k,
+        xi21,
+        lambda,
+        alpha: model.design.alpha,
+        delta: opts.delta,
+        reading: opts.reading,
+    })
+}
+
+/// In the sound reading every bound used must be proved.
+fn bound_failures(b: &BoundsReport, reading: Reading) -> Vec<String> {
+    if reading == Reading::Paper {
+        return Vec::new();
+    }
+    b.rows
+        .iter()
+        .filter(|r| !r.proved)
+        .map(|r| match r.computed {
+            Some(c) => format!(
+                "bound {} = {} ({:?}) is not proved: the proved upper bound is {c} ({})",
+                r.name, r.used, r.origin, r.method
+            ),
+            None => format!(
+                "bound {} = {} ({:?}) is not proved: {}",
+                r.name,
+                r.used,
+                r.origin,
+                if b.notes.is_empty() {
+                    "it could not be computed".to_string()
+                } else {
+                    b.notes.join("; ")
+                }
+            ),
+        })
+        .collect()
+}
+
+fn observer_failures(o: &ObserverResult, b: &BoundsReport) -> Vec<String> {
+    if o.passed {
+        return Vec::new();
+    }
+    let first = o.first_failure.as_deref().unwrap_or("(47)");
+    let why = if o.necessary.is_empty() {
+        o.diagnosis.join("; ")
+    } else {
+        o.necessary.join("; ")
+    };
+    let mut out = vec![format!(
+        "observer condition {first} fails ({}, bounds {:?}): {why}",
+        o.solver_status, b.choice
+    )];
+    out.extend(o.checks.iter().filter(|c| !c.passed).map(|c| {
+        format!(
+            "observer re-check {}: {} = {:e}",
+            c.name, c.requirement, c.value
+        )
+    }));
+    out
+}

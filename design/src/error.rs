@@ -14,7 +14,12 @@ pub enum DesignError {
     Bounds(String),
     /// The controller LMIs (55)-(58) have no solution (or the solver could not find one).
     #[error("controller LMIs (55)-(58) at lambda = {lambda}: {reason}")]
-    ControllerInfeasible { lambda: f64, reason: String },
+    ControllerInfeasible {
+        /// lambda of (55)-(58).
+        lambda: f64,
+        /// The solver's status and the notes that explain it.
+        reason: String,
+    },
     /// The SDP would need more memory than the limit (estimated before it is built).
     #[error("design too large: {0}")]
     TooLarge(String),

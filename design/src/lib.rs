@@ -19,13 +19,19 @@
 extern crate openblas_src;
 
 mod blas;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod bounds;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod certificate;
+mod conic;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod controller;
 pub mod error;
-pub mod interval;
+pub(crate) mod interval;
 pub mod linalg;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod lmi;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod observer;
 mod pipeline;
 pub mod recheck;
@@ -34,6 +40,7 @@ pub mod rigorous;
 pub mod sampled;
 pub mod size;
 pub mod symbolic;
+#[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod transform;
 
 pub use bounds::{BoundsChoice, BoundsReport};
@@ -92,14 +99,21 @@ impl Default for DesignOptions {
 pub struct Design {
     /// What design.json holds: the exported gains, alternatives and the report.
     pub file: DesignFile,
+    /// The model's name.
     pub model_name: String,
+    /// lambda of (47) and (55)-(58) used.
     pub lambda: f64,
+    /// T of (10).
     pub transform: Transform,
+    /// A_j, B_j (5) and the blocks of T A_j T^-1.
     pub dominant: DominantModel,
+    /// A_j^s of the model file.
     pub a_s: DMatrix<f64>,
     /// (32) from the dominant model.
     pub gains32: ObserverGains,
+    /// The bounds used, stated vs computed.
     pub bounds: BoundsReport,
+    /// The observer conditions (47) for the exported G1, G2.
     pub observer: ObserverResult,
     /// The synthesised controller (55)-(58).
     pub controller: ControllerResult,

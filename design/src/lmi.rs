@@ -7,16 +7,17 @@
 //! `algebra/dense/matrix_math.rs::mat_to_svec`). So `b = svec(M0)` and column k of `A` is
 //! `-svec(M_k)`. 1 x 1 constraints go to the nonnegative cone.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use crate::conic::Conic;
+pub use crate::conic::SdpSize;
+use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 use std::collections::BTreeMap;
 
 /// An affine matrix expression `M0 + sum_k x_k M_k` in the scalar variables `x`.
 #[derive(Debug, Clone)]
 pub struct Affine {
-    constant: DMatrix<f64>,
-    terms: BTreeMap<usize, DMatrix<f64>>,
+    pub(crate) constant: DMatrix<f64>,
+    pub(crate) terms: BTreeMap<usize, DMatrix<f64>>,
 }
 
 impl Affine {
@@ -44,7 +45,7 @@ impl Affine {
         self.constant.ncols()
     }
 
-    fn shape(&self) -> (usize, usize) {
+    pub(crate) fn shape(&self) -> (usize, usize) {
         self.constant.shape()
     }
 
@@ -421,152 +422,6 @@ impl Sdp {
             c.q[*k] = *v;
         }
         c
-    }
-}
-
-/// The sizes of one conic problem: what memory and time grow with.
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
-pub struct SdpSize {
-    /// Scalar decision variables (columns of A).
-    pub vars: usize,
-    /// Rows of the zero cone (equalities).
-    pub zero: usize,
-    /// Rows of the nonnegative cone (1 x 1 constraints).
-    pub nonneg: usize,
-    /// Side of each PSD cone.
-    pub psd: Vec<usize>,
-}
-
-impl SdpSize {
-    /// Rows of A: one per cone entry (a d x d PSD cone has d(d+1)/2).
-    pub fn rows(&self) -> usize {
-        self.zero + self.nonneg + self.psd.iter().map(|d| d * (d + 1) / 2).sum::<usize>()
-    }
-}
-
-/// Cones of this side and larger are solved with faer's supernodal LDL instead of QDLDL: their
-/// dense KKT blocks (side^4 / 4 entries) are where the time goes, and faer factors them 3x
-/// faster from n_x = 12 (side 36) on; below, QDLDL is as fast and keeps the small designs (the
-/// examples) exactly as they were (BENCHMARKS.md, "Design at scale").
-const FAER_FROM_SIDE: usize = 30;
-
-/// clarabel's defaults (tolerances 1e-8, presolve, equilibration, chordal decomposition with
-/// clique-graph merging) except the iteration limit and the direct solver.
-fn settings(size: &SdpSize) -> DefaultSettings<f64> {
-    let big = size.psd.iter().copied().max().unwrap_or(0) >= FAER_FROM_SIDE;
-    DefaultSettings {
-        verbose: false,
-        max_iter: 500,
-        direct_solve_method: if big { "faer" } else { "qdldl" }.to_string(),
-        ..DefaultSettings::default()
-    }
-}
-
-/// The conic data handed to clarabel.
-#[derive(Debug, Default)]
-struct Conic {
-    nvars: usize,
-    rows: usize,
-    ri: Vec<usize>,
-    ci: Vec<usize>,
-    vals: Vec<f64>,
-    b: Vec<f64>,
-    q: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    size: SdpSize,
-}
-
-impl Conic {
-    /// `s = b - A x = vec(M(x))` in the zero cone.
-    fn push_equality(&mut self, m: &Affine) {
-        let (nr, nc) = m.shape();
-        for c in 0..nc {
-            for r in 0..nr {
-                self.push_row(m, r, c, 1.0);
-            }
-        }
-        self.cones.push(SupportedConeT::ZeroConeT(nr * nc));
-        self.size.zero += nr * nc;
-    }
-
-    /// `s = svec(M(x))`: upper triangle, column by column, off-diagonals times sqrt(2).
-    fn push_psd(&mut self, m: &Affine) {
-        let d = m.nrows();
-        for c in 0..d {
-            for r in 0..=c {
-                let w = if r == c {
-                    1.0
-                } else {
-                    std::f64::consts::SQRT_2
-                };
-                self.push_row(m, r, c, w);
-            }
-        }
-        if d == 1 {
-            self.cones.push(SupportedConeT::NonnegativeConeT(1));
-            self.size.nonneg += 1;
-        } else {
-            self.cones.push(SupportedConeT::PSDTriangleConeT(d));
-            self.size.psd.push(d);
-        }
-    }
-
-    /// One row: `b = w M0[r, c]`, `A[row, k] = -w M_k[r, c]`.
-    fn push_row(&mut self, m: &Affine, r: usize, c: usize, w: f64) {
-        self.b.push(w * m.constant[(r, c)]);
-        for (k, t) in &m.terms {
-            let v = t[(r, c)];
-            if v != 0.0 {
-                self.ri.push(self.rows);
-                self.ci.push(*k);
-                self.vals.push(-w * v);
-            }
-        }
-        self.rows += 1;
-    }
-
-    fn solve(self) -> SdpSolution {
-        let n = self.nvars;
-        crate::blas::single_thread();
-        let a = CscMatrix::new_from_triplets(self.rows, n, self.ri, self.ci, self.vals);
-        let p = CscMatrix::zeros((n, n));
-        let settings = settings(&self.size);
-        let failed = |why: String, size: SdpSize| SdpSolution {
-            status: SdpStatus::Failed,
-            solver_status: why,
-            x: vec![0.0; n],
-            objective: f64::NAN,
-            iterations: 0,
-            solve_time: 0.0,
-            build_time: 0.0,
-            size,
-        };
-        let mut solver = match DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, settings) {
-            Ok(s) => s,
-            Err(e) => return failed(format!("setup error: {e}"), self.size),
-        };
-        solver.solve();
-        let sol = &solver.solution;
-        let status = match sol.status {
-            SolverStatus::Solved => SdpStatus::Solved,
-            SolverStatus::AlmostSolved => SdpStatus::AlmostSolved,
-            SolverStatus::PrimalInfeasible => SdpStatus::Infeasible,
-            SolverStatus::AlmostPrimalInfeasible => SdpStatus::AlmostInfeasible,
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                SdpStatus::Unbounded
-            }
-            _ => SdpStatus::Failed,
-        };
-        SdpSolution {
-            status,
-            solver_status: format!("{:?}", sol.status),
-            x: sol.x.clone(),
-            objective: sol.obj_val,
-            iterations: sol.iterations,
-            solve_time: sol.solve_time,
-            build_time: 0.0,
-            size: self.size,
-        }
     }
 }
 

@@ -19,6 +19,7 @@ pub struct Check {
     pub value: f64,
     /// Distance to violation (positive: satisfied).
     pub margin: f64,
+    /// The condition holds (with its margin).
     pub passed: bool,
 }
 

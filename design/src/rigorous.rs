@@ -28,16 +28,22 @@ use ts_model::TsModel;
 /// A proved upper bound (possibly infinite) and how it was obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigorousBound {
+    /// The bound.
     pub value: f64,
+    /// How it was proved.
     pub method: String,
 }
 
 /// The rigorous constants of the Theorem on the model's region.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rigorous {
+    /// `||xi|| <= k1 ||y||`.
     pub k1: RigorousBound,
+    /// `||psi^11|| <= k6` (22).
     pub k6: RigorousBound,
+    /// `||psi^21|| <= k7` (22).
     pub k7: RigorousBound,
+    /// `||psi + R xi|| <= k8 ||x||` (50).
     pub k8: RigorousBound,
     /// max over the region's x box of ||C x|| (rounded up).
     pub y_max: f64,
@@ -54,6 +60,7 @@ pub struct Options {
     pub budget: usize,
     /// Stop when every box's bound is within abs_tol + rel_tol * (sampled maximum).
     pub abs_tol: f64,
+    /// See `abs_tol`.
     pub rel_tol: f64,
 }
 
@@ -89,6 +96,7 @@ pub fn rigorous(model: &TsModel, t: &DMatrix<f64>, n1: usize) -> Result<Rigorous
     rigorous_with(model, t, n1, &Options::default())
 }
 
+/// k1, k6, k7, k8 proved by interval arithmetic over sub-boxes of the region, with `opts`.
 pub fn rigorous_with(
     model: &TsModel,
     t: &DMatrix<f64>,

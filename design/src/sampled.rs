@@ -51,9 +51,11 @@ pub enum Coupling {
     Jacobi,
 }
 
-/// First and last communication step of the scan, and grid points per decade.
+/// First communication step of the scan (s).
 pub const H_MIN: f64 = 1e-5;
+/// Last communication step of the scan (s).
 pub const H_MAX: f64 = 1.0;
+/// Grid points per decade of the scan.
 pub const POINTS_PER_DECADE: usize = 200;
 
 /// The largest communication step h for which the sampled closed loop (what the two FMUs do per

@@ -3,7 +3,9 @@
 # reported as ratios (not part of CI). Writes target/bench/RESULTS.md (and one JSON per section);
 # BENCHMARKS.md quotes a run of it. About 4 minutes on 2 cores.
 #   scripts/bench.sh                 all sections
-#   scripts/bench.sh step design     only these (step whole design scaling accuracy)
+#   scripts/bench.sh step design     only these (step whole design scaling accuracy scale)
+#   scripts/bench.sh scale           design at scale, side by side with Python (section 4b;
+#                                    BENCH_SCALE_NX, BENCH_SCALE_S: the grids, default 2,4,8,12 and 2,4,8,16)
 #   BENCH_ROUNDS=3 scripts/bench.sh  fewer rounds for the step section (default 5)
 #   BENCH_MAX_NX=20 scripts/bench.sh scaling up to n_x = 20 (the n_x = 20 design alone takes minutes)
 #   BENCH_CRITERION=1 scripts/bench.sh   also the criterion benches (bench/benches, design/benches)
@@ -17,6 +19,7 @@ SECTIONS=("$@")
 [ ${#SECTIONS[@]} -gt 0 ] || SECTIONS=(step whole design scaling accuracy)
 
 cargo build --release -p tsfmu -p tsfmu-bench
+cargo build --release -p tsfmu-bench --example design_point
 target/release/tsfmu export --out "$OUT/fmus" >/dev/null
 .venv/bin/pythonfmu build -f bench/python/tsfmu_py_controller.py --dest "$OUT" >/dev/null
 B=target/release/tsfmu-bench
@@ -39,7 +42,8 @@ for s in "${SECTIONS[@]}"; do
         design) $B design --rounds 3 ;;
         scaling) $B scaling --max-nx "${BENCH_MAX_NX:-12}" ;;
         accuracy) $B accuracy ;;
-        *) echo "unknown section $s (step whole design scaling accuracy)" >&2; exit 2 ;;
+        scale) $PY bench/python/scale_bench.py --nx "${BENCH_SCALE_NX:-2,4,8,12}" --s "${BENCH_SCALE_S:-2,4,8,16}" ;;
+        *) echo "unknown section $s (step whole design scaling accuracy scale)" >&2; exit 2 ;;
     esac >> "$RESULTS"
     echo >> "$RESULTS"
 done

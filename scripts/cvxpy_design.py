@@ -2,7 +2,7 @@
 """The paper example's LMIs in cvxpy with the CLARABEL solver, timed in-process.
 
 Same problems as the Rust bench `paper/lmis (47) + (55)-(58) min-gain` (design/benches/design.rs):
-- observer (47) (NOTES.md readings): P11, P21, Q~, Q21, p; P21 >= p I, p >= 1, margins delta,
+- observer (47) (docs/readings.md R6-R10): P11, P21, Q~, Q21, p; P21 >= p I, p >= 1, margins delta,
   (46) with off-diagonal -A21' P21, (25), (20), P11 <= rho p I (alpha condition), min tr P11 + tr P21;
 - controller (55)-(58), block (2,2) = -lambda H T' - lambda T H + lambda I, mu = 1/eps,
   min-gain: [[H, S_l'], [S_l, t I]] >= 0, H >= I, minimise t.

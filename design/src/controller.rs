@@ -1,6 +1,6 @@
 //! Controller: the LMIs (55)-(58) in `H = H' > 0, S_1..S_s, mu = 1/eps > 0`, `K_l = S_l H^-1`.
 //!
-//! Reading (NOTES.md): `F_il = [[Gamma_il, B_i S_l, H k8], [*, X, 0], [*, *, -mu I]]` with
+//! Reading (docs/readings.md R11, R12, R13, R14): `F_il = [[Gamma_il, B_i S_l, H k8], [*, X, 0], [*, *, -mu I]]` with
 //! `Gamma_il = (A_i H - B_i S_l) + (*) + mu I` ((53): no stray `B_z K_z H`) and the (2,2) block
 //! `X = -lambda H T' - lambda T H + lambda I` (Property 2 with `A = lambda T H`, `B = lambda I`).
 //! (55): `2/(s-1) F_ii + F_il + F_li <= -delta I` for all ordered (i, l); for s = 1, `F_11 <= -delta I`.

@@ -135,8 +135,10 @@ mod tests {
     }
 
     #[test]
-    fn grows_like_n_to_the_sixth() {
-        let (a, b) = (estimate(20, 1, 2).bytes, estimate(40, 1, 2).bytes);
-        assert!(b > 40.0 * a && b < 80.0 * a, "{a} {b}");
+    fn memory_grows_like_n_to_the_fourth() {
+        // m^2 entries per cone, m ~ (3 n_x)^2 / 2: doubling n_x multiplies them by ~16.
+        let f = |n| estimate(n, 1, 2).bytes - BASE_BYTES;
+        let r = f(40) / f(20);
+        assert!(r > 12.0 && r < 17.0, "ratio {r}");
     }
 }

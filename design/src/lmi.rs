@@ -7,16 +7,17 @@
 //! `algebra/dense/matrix_math.rs::mat_to_svec`). So `b = svec(M0)` and column k of `A` is
 //! `-svec(M_k)`. 1 x 1 constraints go to the nonnegative cone.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use crate::conic::Conic;
+pub use crate::conic::SdpSize;
+use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 use std::collections::BTreeMap;
 
 /// An affine matrix expression `M0 + sum_k x_k M_k` in the scalar variables `x`.
 #[derive(Debug, Clone)]
 pub struct Affine {
-    constant: DMatrix<f64>,
-    terms: BTreeMap<usize, DMatrix<f64>>,
+    pub(crate) constant: DMatrix<f64>,
+    pub(crate) terms: BTreeMap<usize, DMatrix<f64>>,
 }
 
 impl Affine {
@@ -44,7 +45,7 @@ impl Affine {
         self.constant.ncols()
     }
 
-    fn shape(&self) -> (usize, usize) {
+    pub(crate) fn shape(&self) -> (usize, usize) {
         self.constant.shape()
     }
 
@@ -207,7 +208,11 @@ pub struct SdpSolution {
     pub x: Vec<f64>,
     pub objective: f64,
     pub iterations: u32,
+    /// clarabel's setup and solve (s).
     pub solve_time: f64,
+    /// Building the conic data from the LMIs (s).
+    pub build_time: f64,
+    pub size: SdpSize,
 }
 
 impl SdpSolution {
@@ -336,100 +341,87 @@ impl Sdp {
         self.solve_filtered(|_| true)
     }
 
+    /// The conic sizes of the problem clarabel would get, without building it.
+    pub fn size(&self) -> SdpSize {
+        let mut z = SdpSize {
+            vars: self.nvars,
+            ..SdpSize::default()
+        };
+        for l in &self.lmis {
+            let (r, c) = l.m.shape();
+            match (l.equality, r) {
+                (true, _) => z.zero += r * c,
+                (false, 1) => z.nonneg += 1,
+                (false, d) => z.psd.push(d),
+            }
+        }
+        z
+    }
+
     /// Solve with only the constraints whose name passes `keep` (for infeasibility diagnosis).
     pub fn solve_filtered(&self, keep: impl Fn(&str) -> bool) -> SdpSolution {
+        let t0 = std::time::Instant::now();
+        let conic = self.conic(keep);
+        let build_time = t0.elapsed().as_secs_f64();
+        let mut sol = conic.solve();
+        sol.build_time = build_time;
+        sol
+    }
+
+    /// The conic problem exactly as clarabel gets it, as JSON (for solving it elsewhere:
+    /// bench/python/conic_solve.py): `vars`, `rows`, A as triplets `a_rows`, `a_cols`,
+    /// `a_vals`, `b`, `q`, `cones` (`{"kind": "zero" | "nonneg" | "psd", "size": k}`, in row order;
+    /// a psd cone of side k takes k(k+1)/2 rows, svec order).
+    pub fn conic_json(&self) -> serde_json::Value {
+        let c = self.conic(|_| true);
+        let cones: Vec<serde_json::Value> = c
+            .cones
+            .iter()
+            .map(|k| {
+                let (kind, size) = match k {
+                    SupportedConeT::ZeroConeT(n) => ("zero", *n),
+                    SupportedConeT::NonnegativeConeT(n) => ("nonneg", *n),
+                    SupportedConeT::PSDTriangleConeT(n) => ("psd", *n),
+                    _ => unreachable!("the builder makes no other cone"),
+                };
+                serde_json::json!({"kind": kind, "size": size})
+            })
+            .collect();
+        serde_json::json!({
+            "vars": c.nvars,
+            "rows": c.rows,
+            "a_rows": c.ri,
+            "a_cols": c.ci,
+            "a_vals": c.vals,
+            "b": c.b,
+            "q": c.q,
+            "cones": cones,
+        })
+    }
+
+    /// clarabel's form `min q'x, A x + s = b, s in K` of the kept constraints.
+    fn conic(&self, keep: impl Fn(&str) -> bool) -> Conic {
         let n = self.nvars;
-        let (mut ri, mut ci, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-        let mut b = Vec::new();
-        let mut cones = Vec::new();
-        let mut row = 0;
-        let sqrt2 = std::f64::consts::SQRT_2;
+        let mut c = Conic {
+            nvars: n,
+            size: SdpSize {
+                vars: n,
+                ..SdpSize::default()
+            },
+            ..Conic::default()
+        };
         for lmi in self.lmis.iter().filter(|l| keep(&l.name)) {
             if lmi.equality {
-                // s = b - A x = vec(M(x)) in the zero cone.
-                let (nr, nc) = lmi.m.shape();
-                for c in 0..nc {
-                    for r in 0..nr {
-                        b.push(lmi.m.constant[(r, c)]);
-                        for (k, m) in &lmi.m.terms {
-                            if m[(r, c)] != 0.0 {
-                                ri.push(row);
-                                ci.push(*k);
-                                vals.push(-m[(r, c)]);
-                            }
-                        }
-                        row += 1;
-                    }
-                }
-                cones.push(SupportedConeT::ZeroConeT(nr * nc));
-                continue;
-            }
-            let d = lmi.m.nrows();
-            for c in 0..d {
-                for r in 0..=c {
-                    let w = if r == c { 1.0 } else { sqrt2 };
-                    b.push(w * lmi.m.constant[(r, c)]);
-                    for (k, m) in &lmi.m.terms {
-                        let v = m[(r, c)];
-                        if v != 0.0 {
-                            ri.push(row);
-                            ci.push(*k);
-                            vals.push(-w * v);
-                        }
-                    }
-                    row += 1;
-                }
-            }
-            cones.push(if d == 1 {
-                SupportedConeT::NonnegativeConeT(1)
+                c.push_equality(&lmi.m);
             } else {
-                SupportedConeT::PSDTriangleConeT(d)
-            });
+                c.push_psd(&lmi.m);
+            }
         }
-        let a = CscMatrix::new_from_triplets(row, n, ri, ci, vals);
-        let p = CscMatrix::zeros((n, n));
-        let mut q = vec![0.0; n];
+        c.q = vec![0.0; n];
         for (k, v) in &self.objective {
-            q[*k] = *v;
+            c.q[*k] = *v;
         }
-        let settings = DefaultSettings {
-            verbose: false,
-            max_iter: 500,
-            ..DefaultSettings::default()
-        };
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
-            Ok(s) => s,
-            Err(e) => {
-                return SdpSolution {
-                    status: SdpStatus::Failed,
-                    solver_status: format!("setup error: {e}"),
-                    x: vec![0.0; n],
-                    objective: f64::NAN,
-                    iterations: 0,
-                    solve_time: 0.0,
-                }
-            }
-        };
-        solver.solve();
-        let sol = &solver.solution;
-        let status = match sol.status {
-            SolverStatus::Solved => SdpStatus::Solved,
-            SolverStatus::AlmostSolved => SdpStatus::AlmostSolved,
-            SolverStatus::PrimalInfeasible => SdpStatus::Infeasible,
-            SolverStatus::AlmostPrimalInfeasible => SdpStatus::AlmostInfeasible,
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                SdpStatus::Unbounded
-            }
-            _ => SdpStatus::Failed,
-        };
-        SdpSolution {
-            status,
-            solver_status: format!("{:?}", sol.status),
-            x: sol.x.clone(),
-            objective: sol.obj_val,
-            iterations: sol.iterations,
-            solve_time: sol.solve_time,
-        }
+        c
     }
 }
 

@@ -25,6 +25,8 @@ pub mod psi;
 pub mod region;
 pub mod regular_file;
 pub mod runtime;
+#[cfg(feature = "synthetic")]
+pub mod synthetic;
 pub mod units;
 
 pub use model::{Schedule, TsModel};

@@ -299,3 +299,16 @@ fn simulate_refuses_damaged_fmus_and_writes_no_partial_csv_or_png() {
     args.extend(["--csv", "no/dir/run.csv", "--png", "run.png"]);
     fails(&d, &args, &["no/dir/run.csv"]);
 }
+
+/// The SDP size guard (issue 12): a design estimated to need more memory than `--max-memory`
+/// is refused before the solver starts, in one line with the size and the estimate.
+#[test]
+fn design_beyond_max_memory_is_refused_before_solving() {
+    let d = scratch("max-memory");
+    let line = fails(
+        &d,
+        &["design", "--max-memory", "1e-9", "--out", "design.json"],
+        &["GB"],
+    );
+    assert!(line.contains("max"), "{line}");
+}

@@ -33,6 +33,9 @@ pub struct DesignArgs {
     /// (46)-(47) and the paper's (2,2) block: not a proof, kept for comparison).
     #[arg(long, value_parser = parse_reading, default_value = "sound")]
     pub reading: Reading,
+    /// Refuse a design whose SDPs are estimated to need more memory than this (GB, default 4).
+    #[arg(long, value_name = "GB")]
+    pub max_memory: Option<f64>,
 }
 
 fn parse_reading(s: &str) -> Result<Reading, String> {
@@ -75,6 +78,9 @@ impl DesignArgs {
                 Reading::Sound => Block22::Sound,
                 Reading::Paper => Block22::Corrected,
             },
+            max_memory_gb: self
+                .max_memory
+                .unwrap_or(ts_design::size::DEFAULT_MAX_MEMORY_GB),
             ..DesignOptions::default()
         }
     }

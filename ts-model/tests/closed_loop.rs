@@ -48,7 +48,7 @@ fn published_gains_stabilise_the_paper_loop() {
 
 #[test]
 fn published_gains_also_with_other_uncertainties() {
-    // NOTES.md: also with xi = -0.5 x2 and xi = 0.
+    // docs/readings.md R17: also with xi = -0.5 x2 and xi = 0.
     let model = paper();
     for c in [-0.5, 0.0] {
         let opts = SimOptions {
@@ -101,7 +101,7 @@ fn ts_design_gains_stabilise_the_paper_loop() {
 
 #[test]
 fn unstabilising_gains_are_detected() {
-    // The test above could fail: without feedback the plant is open-loop unstable (NOTES).
+    // The test above could fail: without feedback the plant is open-loop unstable (docs/readings.md R17).
     let model = paper();
     let mut g = published(&model);
     g.k = vec![vec![vec![0.0, 0.0]]; 2];

@@ -151,3 +151,50 @@ fn non_finite_input_or_blow_up_leave_the_state() {
     p.step(&mut x, &[0.0], 1e-3).unwrap();
     assert_ne!(x, x0);
 }
+
+/// The default RK4 sub-step against a fine reference (dt = 1e-5), where the FMU tests measure:
+/// the open loop over 0.5 s sampled at 1 ms (tests/test_fmus_fmpy.py: relative error < 1e-9)
+/// and the Fig. 1 closed loop over 10 s at h = 1 ms.
+#[test]
+fn default_dt_meets_the_fine_reference() {
+    use ts_model::runtime::closed_loop::{simulate, SimOptions};
+    let model = paper();
+    let dt = ts_model::runtime::plant::DEFAULT_DT;
+    let open = |dt: f64, u: f64, c: f64| {
+        let mut p = Plant::new(&model).unwrap();
+        p.set_dt(dt).unwrap();
+        p.set_parameter("c", c).unwrap();
+        let mut x = [1.0, 0.5];
+        let mut xs = Vec::new();
+        for _ in 0..500 {
+            p.step(&mut x, &[u], 1e-3).unwrap();
+            xs.push(x);
+        }
+        xs
+    };
+    for (u, c) in [(0.0, 0.5), (-0.5, 0.5), (0.0, -0.5), (0.3, 0.0)] {
+        let (a, r) = (open(dt, u, c), open(1e-5, u, c));
+        let err = a
+            .iter()
+            .zip(&r)
+            .map(|(a, r)| max_abs_diff(a, r) / norm(r).max(1.0))
+            .fold(0.0, f64::max);
+        eprintln!("open loop u = {u}, c = {c}: dt = {dt}: max relative error {err:.2e}");
+        assert!(err < 5e-10, "u = {u}, c = {c}: {err:e}");
+    }
+    let gains = published(&model);
+    let run = |plant_dt: f64| {
+        let opts = SimOptions {
+            plant_dt,
+            ..SimOptions::default()
+        };
+        simulate(&model, &gains, &opts).unwrap()
+    };
+    let (a, r) = (run(dt), run(1e-5));
+    let ex = max_abs_diff(&a.x, &r.x);
+    let exh = max_abs_diff(&a.x_hat, &r.x_hat);
+    eprintln!(
+        "Fig. 1 closed loop, plant dt = {dt}: max|x - ref| {ex:.2e}, max|x_hat - ref| {exh:.2e}"
+    );
+    assert!(ex < 1e-10 && exh < 1e-10, "{ex:e} {exh:e}");
+}

@@ -1,8 +1,11 @@
 //! The nonlinear plant (1): x' = f(x, u) + R xi(x, u), y = C x, integrated by classic RK4.
 //!
 //! Accuracy: RK4 with fixed sub-steps dt is 4th order; the global error over a fixed horizon
-//! is ~ C dt^4. Measured on the paper's plant under ZOH feedback over 1 s (tests/runtime_plant.rs):
-//! halving dt divides the error by 15-16, C ~ 2e2, so the default dt = 1e-4 gives ~2e-14.
+//! is ~ C dt^4 (halving dt divides it by 15-16, tests/runtime_plant.rs). The default dt = 5e-4
+//! (two sub-steps per 1 ms communication step) against a dt = 1e-5 reference
+//! (`default_dt_meets_the_fine_reference`): the open loop over 0.5 s within 1.5e-10 relative,
+//! the Fig. 1 closed loop within 3e-13; dt = 1e-4 costs 5x more for 1.6e-14, dt = 1e-3 leaves
+//! 2.4e-9 on the open loop.
 //! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
 
 use super::linalg::{mat_vec_add, norm};
@@ -10,8 +13,8 @@ use super::{check_finite, check_len, substep_count, StepError};
 use crate::expr::Expr;
 use crate::TsModel;
 
-/// Default RK4 sub-step.
-pub const DEFAULT_DT: f64 = 1e-4;
+/// Default RK4 sub-step (issue 13: 5x cheaper than 1e-4, accuracy in the module docs).
+pub const DEFAULT_DT: f64 = 5e-4;
 
 /// A plant that cannot be built or a parameter that cannot be set.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

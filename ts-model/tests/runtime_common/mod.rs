@@ -25,7 +25,7 @@ pub fn published(model: &TsModel) -> ControllerGains {
 }
 
 /// A gain set made here rather than copied from the paper: G1, G2 by (32) with T = I (C = [0 1])
-/// and A_j the mean of the rules (62), giving G1 = [1.5; 11] (NOTES.md); K_1, K_2 chosen by
+/// and A_j the mean of the rules (62), giving G1 = [1.5; 11] (docs/readings.md R7); K_1, K_2 chosen by
 /// hand and verified by [`frozen_closed_loop_is_hurwitz`].
 pub fn designed(model: &TsModel) -> ControllerGains {
     let aj: DMatrix<f64> = (&model.rules[0].a + &model.rules[1].a) / 2.0;

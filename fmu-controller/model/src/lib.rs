@@ -3,12 +3,14 @@
 //!
 //! - [`data`]: model.toml + design.json from the FMU's resources (or the embedded paper example
 //!   with its published gains when the host gives no resource location), cross-checked.
-//! - [`table`]: [`describe`], the one function that builds the variable table, for the FMU at
+//! - [`table`]: [`variable_table`] (formerly `describe`), the one function that builds the variable table, for the FMU at
 //!   fmi2Instantiate and for `tsfmu export`; [`guid`] from the table and the data bytes.
 //! - [`model`]: [`ObserverController`], the `fmi2_export::Model`.
 //!
 //! Variables: inputs `y[j]`; outputs `u[k]` (direct feedthrough from y through z), `x_hat[i]`,
 //! `e_y[j]`; tunable `G1`, `G2`, `K1..Ks`, `alpha`, `P21`, `injection`; fixed `x_hat0`, `dt`, `eps`.
+
+#![forbid(unsafe_code)]
 
 pub mod data;
 pub mod model;
@@ -21,7 +23,7 @@ pub use data::{
 /// The 34 FMI 2.0 functions the FMU binaries export (for checks of a built binary).
 pub use fmi2_export::FUNCTION_NAMES;
 pub use model::ObserverController;
-pub use table::{describe, guid, injection_codes, Layout, MODEL_IDENTIFIER};
+pub use table::{describe, guid, injection_codes, variable_table, Layout, MODEL_IDENTIFIER};
 
 use model_description::{ModelInfo, ScalarVariable};
 
@@ -33,9 +35,9 @@ pub struct Description {
 }
 
 impl ControllerData {
-    /// The table of [`describe`] with the GUID of [`guid`] filled in.
+    /// The table of [`variable_table`] with the GUID of [`guid`] filled in.
     pub fn description(&self) -> Result<Description, DataError> {
-        let (mut info, variables) = describe(&self.model, self.gains())?;
+        let (mut info, variables) = variable_table(&self.model, self.gains())?;
         info.guid = guid(&info, &variables, &self.model_toml, &self.design_json).map_err(|e| {
             DataError::Table {
                 model: self.model.name.clone(),

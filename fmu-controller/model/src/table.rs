@@ -108,13 +108,52 @@ fn check_rows(
 }
 
 /// `ModelInfo` (without GUID) and the variables of the controller FMU for `model` with
-/// start values from `gains`. Errors if the gains' shapes do not fit the model.
-#[allow(clippy::needless_range_loop)] // indices name variables and value references alike
-pub fn describe(
+/// start values from `gains`. Errors if the gains' shapes do not fit the model. The steps push
+/// the variables in value-reference order (the order of [`Layout`]).
+pub fn variable_table(
     model: &TsModel,
     gains: &ControllerGains,
 ) -> Result<(ModelInfo, Vec<ScalarVariable>), DataError> {
     let l = Layout::of(model);
+    check_gain_shapes(model, gains, &l)?;
+    let mut v = Vec::new();
+    measured_outputs(model, &l, &mut v);
+    controls(model, &l, &mut v);
+    estimates(model, &l, &mut v);
+    observer_gains(model, gains, &l, &mut v);
+    controller_gains(model, gains, &l, &mut v);
+    injection_gain(model, gains, &l, &mut v);
+    solver_settings(model, &l, &mut v);
+    let info = model_info(model, gains, &v);
+    Ok((info, v))
+}
+
+/// The former name of [`variable_table`], kept for callers outside this crate.
+pub fn describe(
+    model: &TsModel,
+    gains: &ControllerGains,
+) -> Result<(ModelInfo, Vec<ScalarVariable>), DataError> {
+    variable_table(model, gains)
+}
+
+fn vy(j: usize) -> String {
+    vector_name("y", j + 1)
+}
+
+fn vx0(i: usize) -> String {
+    vector_name("x_hat0", i + 1)
+}
+
+fn k_name(r: usize, k: usize, i: usize) -> String {
+    matrix_name(&format!("K{}", r + 1), k + 1, i + 1)
+}
+
+/// G1, G2, P21 and the K_l have the shapes of the model.
+fn check_gain_shapes(
+    model: &TsModel,
+    gains: &ControllerGains,
+    l: &Layout,
+) -> Result<(), DataError> {
     let (nx, ny, nu, s) = (l.nx, l.ny, l.nu, l.s);
     check_rows(model, "G1", &gains.g1, nx, ny)?;
     check_rows(model, "G2", &gains.g2, nx, ny)?;
@@ -128,25 +167,13 @@ pub fn describe(
     for (i, k) in gains.k.iter().enumerate() {
         check_rows(model, &format!("K{}", i + 1), k, nu, nx)?;
     }
-    let xs = &model.state_names;
-    let ys = &model.output_names;
-    let us = &model.input_names;
-    let vy = |j: usize| vector_name("y", j + 1);
-    let vx0 = |i: usize| vector_name("x_hat0", i + 1);
-    let k_name = |r: usize, k: usize, i: usize| matrix_name(&format!("K{}", r + 1), k + 1, i + 1);
+    Ok(())
+}
 
-    // y enters u only through the premise z = premise(y) (34).
-    let premise_y: Vec<usize> = (0..ny)
-        .filter(|&j| {
-            model
-                .premise
-                .iter()
-                .any(|e| e.variables_used().contains(&ys[j].as_str()))
-        })
-        .collect();
-    let all_x0: Vec<String> = (0..nx).map(vx0).collect();
-
-    let mut v = Vec::new();
+/// Inputs y[j].
+#[allow(clippy::needless_range_loop)] // indices name variables and value references alike
+fn measured_outputs(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let (ny, ys) = (l.ny, &model.output_names);
     for j in 0..ny {
         v.push(
             model.units.apply(ScalarVariable::real(vy(j), l.y + j as u32), &ys[j])
@@ -158,6 +185,23 @@ pub fn describe(
                 )),
         );
     }
+}
+
+/// Outputs u[k] (34), with direct feedthrough from the y that reach the premise.
+#[allow(clippy::needless_range_loop)]
+fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let (nx, ny, nu, s) = (l.nx, l.ny, l.nu, l.s);
+    let (ys, us) = (&model.output_names, &model.input_names);
+    // y enters u only through the premise z = premise(y) (34).
+    let premise_y: Vec<usize> = (0..ny)
+        .filter(|&j| {
+            model
+                .premise
+                .iter()
+                .any(|e| e.variables_used().contains(&ys[j].as_str()))
+        })
+        .collect();
+    let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for k in 0..nu {
         let mut init: Vec<String> = premise_y.iter().map(|&j| vy(j)).collect();
         init.extend(all_x0.iter().cloned());
@@ -181,6 +225,14 @@ pub fn describe(
                 )),
         );
     }
+}
+
+/// Outputs x_hat[i] and e_y[j].
+#[allow(clippy::needless_range_loop)]
+fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let (nx, ny) = (l.nx, l.ny);
+    let (xs, ys) = (&model.state_names, &model.output_names);
+    let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for i in 0..nx {
         v.push(
             model
@@ -214,6 +266,17 @@ pub fn describe(
                 )),
         );
     }
+}
+
+/// Tunable G1, G2 of (31)-(32).
+fn observer_gains(
+    model: &TsModel,
+    gains: &ControllerGains,
+    l: &Layout,
+    v: &mut Vec<ScalarVariable>,
+) {
+    let (nx, ny) = (l.nx, l.ny);
+    let (xs, ys) = (&model.state_names, &model.output_names);
     for (name, m, vr0, what) in [
         (
             "G1",
@@ -242,6 +305,17 @@ pub fn describe(
             }
         }
     }
+}
+
+/// Tunable K_l of (34).
+fn controller_gains(
+    model: &TsModel,
+    gains: &ControllerGains,
+    l: &Layout,
+    v: &mut Vec<ScalarVariable>,
+) {
+    let (nx, nu) = (l.nx, l.nu);
+    let (xs, us) = (&model.state_names, &model.input_names);
     for (r, kr) in gains.k.iter().enumerate() {
         for k in 0..nu {
             for i in 0..nx {
@@ -260,6 +334,17 @@ pub fn describe(
             }
         }
     }
+}
+
+/// Tunable alpha and P21 of (19).
+fn injection_gain(
+    model: &TsModel,
+    gains: &ControllerGains,
+    l: &Layout,
+    v: &mut Vec<ScalarVariable>,
+) {
+    let ny = l.ny;
+    let ys = &model.output_names;
     v.push(
         ScalarVariable::real("alpha", l.alpha)
             .tunable_parameter()
@@ -286,6 +371,13 @@ pub fn describe(
             );
         }
     }
+}
+
+/// x_hat0, dt, eps (fixed) and the tunable injection discretisation.
+#[allow(clippy::needless_range_loop)]
+fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let nx = l.nx;
+    let xs = &model.state_names;
     for i in 0..nx {
         v.push(
             model
@@ -329,7 +421,10 @@ pub fn describe(
                 injection_codes()
             )),
     );
+}
 
+/// The model info: name, description, generation tool, DefaultExperiment, units of `v`.
+fn model_info(model: &TsModel, gains: &ControllerGains, v: &[ScalarVariable]) -> ModelInfo {
     let mut info = ModelInfo::new(format!("{}_controller", model.name), MODEL_IDENTIFIER);
     info.description = Some(format!(
         "Sliding-mode observer (31) with injection (19) and fuzzy controller u = -K_z x_hat (34) \
@@ -350,8 +445,8 @@ pub fn describe(
         tolerance: None,
         step_size: Some(1e-3),
     };
-    info.units = model_description::units::definitions_for(&v);
-    Ok((info, v))
+    info.units = model_description::units::definitions_for(v);
+    info
 }
 
 /// The GUID of a controller FMU: its modelDescription (with a placeholder GUID) plus the exact

@@ -2,12 +2,14 @@
 //! file (default: the paper's (59) with xi = c x2, c = 0.5), classic RK4 with sub-step `dt`.
 //!
 //! - [`data`]: resources/model.toml, or the embedded paper example without resources.
-//! - [`table`]: [`describe`], the one function that builds the variable table (FMU and
+//! - [`table`]: [`variable_table`] (formerly `describe`), the one function that builds the variable table (FMU and
 //!   `tsfmu export`), and [`guid`].
 //! - [`model`]: [`Plant`], the `fmi2_export::Model`.
 //!
 //! Variables: input `u[k]`; outputs `y[j]`, `x[i]` (no direct feedthrough); fixed `x0[i]`,
 //! `dt`; the plant's named parameters (tunable).
+
+#![forbid(unsafe_code)]
 
 pub mod data;
 pub mod model;
@@ -15,7 +17,7 @@ pub mod table;
 
 pub use data::{DataError, PlantData, MODEL_FILE};
 pub use model::Plant;
-pub use table::{describe, guid, Layout, MODEL_IDENTIFIER, RESERVED};
+pub use table::{describe, guid, variable_table, Layout, MODEL_IDENTIFIER, RESERVED};
 
 use model_description::{ModelInfo, ScalarVariable};
 
@@ -27,9 +29,9 @@ pub struct Description {
 }
 
 impl PlantData {
-    /// The table of [`describe`] with the GUID of [`guid`] filled in.
+    /// The table of [`variable_table`] with the GUID of [`guid`] filled in.
     pub fn description(&self) -> Result<Description, DataError> {
-        let (mut info, variables, _) = describe(&self.model)?;
+        let (mut info, variables, _) = variable_table(&self.model)?;
         info.guid = guid(&info, &variables, &self.model_toml).map_err(|e| DataError::Table {
             model: self.model.name.clone(),
             message: e.to_string(),

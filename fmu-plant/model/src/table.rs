@@ -5,6 +5,7 @@ use crate::data::DataError;
 use model_description::{
     model_guid, vector_name, DefaultExperiment, ModelInfo, ScalarVariable, ValidationErrors,
 };
+use ts_model::model::PlantSpec;
 use ts_model::runtime::plant::DEFAULT_DT;
 use ts_model::TsModel;
 
@@ -62,9 +63,44 @@ fn table_error(model: &TsModel, message: String) -> DataError {
 }
 
 /// `ModelInfo` (without GUID), the variables and their layout for the plant (1) of `model`.
-/// Errors if the model has no `[plant]` or a parameter is named like one of [`RESERVED`].
-#[allow(clippy::needless_range_loop)] // indices name variables and value references alike
+/// Errors if the model has no `[plant]` or a parameter is named like one of [`RESERVED`]. The
+/// steps push the variables in value-reference order (the order of [`Layout`]).
+pub fn variable_table(
+    model: &TsModel,
+) -> Result<(ModelInfo, Vec<ScalarVariable>, Layout), DataError> {
+    let p = check_plant(model)?;
+    let l = Layout::new(model.nx(), model.ny(), model.nu(), p.parameters.len());
+    let mut v = Vec::new();
+    ports(model, &l, &mut v);
+    states(model, p, &l, &mut v);
+    parameters(model, p, &l, &mut v);
+    v.push(
+        ScalarVariable::real("dt", l.dt)
+            .parameter()
+            .start(DEFAULT_DT)
+            .min(1e-12)
+            .unit("s")
+            .describe(
+                "RK4 sub-step: each communication step h is split into ceil(h/dt) equal classic \
+                 Runge-Kutta 4 steps with u held; 4th order, the global error scales as dt^4",
+            ),
+    );
+
+    let info = model_info(model, &v);
+    Ok((info, v, l))
+}
+
+/// The former name of [`variable_table`], kept for callers outside this crate.
 pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layout), DataError> {
+    variable_table(model)
+}
+
+fn x0_name(i: usize) -> String {
+    vector_name("x0", i + 1)
+}
+
+/// The model has a plant with one x0 per state and no parameter named like a table variable.
+fn check_plant(model: &TsModel) -> Result<&PlantSpec, DataError> {
     let p = model.plant.as_ref().ok_or_else(|| {
         table_error(
             model,
@@ -92,11 +128,14 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
             ));
         }
     }
-    let l = Layout::new(model.nx(), model.ny(), model.nu(), p.parameters.len());
-    let (xs, ys, us) = (&model.state_names, &model.output_names, &model.input_names);
-    let x0_names: Vec<String> = (0..l.nx).map(|i| vector_name("x0", i + 1)).collect();
+    Ok(p)
+}
 
-    let mut v = Vec::new();
+/// Input u[k] and outputs y[j] (no direct feedthrough).
+#[allow(clippy::needless_range_loop)] // indices name variables and value references alike
+fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let (ys, us) = (&model.output_names, &model.input_names);
+    let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
             model
@@ -128,6 +167,13 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
                 .describe(format!("measured output {} = (C x) of (1)", ys[j])),
         );
     }
+}
+
+/// Outputs x[i] and their fixed start values x0[i].
+#[allow(clippy::needless_range_loop)]
+fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let xs = &model.state_names;
+    let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for i in 0..l.nx {
         v.push(
             model
@@ -155,6 +201,10 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
                 .describe(format!("initial value of state {}", xs[i])),
         );
     }
+}
+
+/// The plant's named parameters (tunable), each with the expressions that use it.
+fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable>) {
     for (n, (name, value)) in p.parameters.iter().enumerate() {
         let used: Vec<String> =
             p.f.iter()
@@ -187,18 +237,10 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
                 )),
         );
     }
-    v.push(
-        ScalarVariable::real("dt", l.dt)
-            .parameter()
-            .start(DEFAULT_DT)
-            .min(1e-12)
-            .unit("s")
-            .describe(
-                "RK4 sub-step: each communication step h is split into ceil(h/dt) equal classic \
-                 Runge-Kutta 4 steps with u held; 4th order, the global error scales as dt^4",
-            ),
-    );
+}
 
+/// The model info: name, description, generation tool, DefaultExperiment, units of `v`.
+fn model_info(model: &TsModel, v: &[ScalarVariable]) -> ModelInfo {
     let mut info = ModelInfo::new(format!("{}_plant", model.name), MODEL_IDENTIFIER);
     info.description = Some(format!(
         "Nonlinear plant x' = f(x, u) + R xi, y = C x (1) of the model {} ({}), integrated by \
@@ -216,8 +258,8 @@ pub fn describe(model: &TsModel) -> Result<(ModelInfo, Vec<ScalarVariable>, Layo
         tolerance: None,
         step_size: Some(1e-3),
     };
-    info.units = model_description::units::definitions_for(&v);
-    Ok((info, v, l))
+    info.units = model_description::units::definitions_for(v);
+    info
 }
 
 /// The GUID of a plant FMU: its modelDescription (placeholder GUID) plus the model file bytes.

@@ -22,9 +22,11 @@ pub enum GainSource {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerGains {
+    /// Designed here or published with the model.
     pub source: GainSource,
-    /// G1 (n_x x n_y), G2 (n_x x n_y) of (32).
+    /// G1 (n_x x n_y) of (32).
     pub g1: Rows,
+    /// G2 (n_x x n_y) of (32).
     pub g2: Rows,
     /// K_i (n_u x n_x), one per rule, of (34).
     pub k: Vec<Rows>,

@@ -9,7 +9,9 @@ use nalgebra::DMatrix;
 /// One rule i of (2): the local model (A_i, B_i) and its membership h_i(z).
 #[derive(Debug, Clone)]
 pub struct Rule {
+    /// A_i (n_x x n_x).
     pub a: DMatrix<f64>,
+    /// B_i (n_x x n_u).
     pub b: DMatrix<f64>,
     /// h_i(z), an expression in the premise variables.
     pub membership: Expr,
@@ -52,50 +54,75 @@ pub fn normalize_memberships(h: &mut [f64]) -> Result<(), usize> {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
+    /// k1 of (22): ||xi|| <= k1 ||y||.
     pub k1: f64,
+    /// k2 of (22).
     pub k2: f64,
+    /// k3 of (22).
     pub k3: f64,
+    /// k4 of (22).
     pub k4: f64,
+    /// k5 of (22).
     pub k5: f64,
+    /// k6 of (22).
     pub k6: f64,
+    /// k7 of (22).
     pub k7: f64,
+    /// k8 of (22): ||psi + R xi|| <= k8 ||x||.
     pub k8: f64,
-    /// E_v^11 and E_v^21 of (30).
+    /// E_v^11 of (30).
     pub ev11: f64,
+    /// E_v^21 of (30).
     pub ev21: f64,
 }
 
 /// The linear dominant model (5): given in the file or the mean of the rules (62).
 #[derive(Debug, Clone)]
 pub enum Dominant {
+    /// The mean of the rules (62).
     MeanOfRules,
-    Given { a: DMatrix<f64>, b: DMatrix<f64> },
+    /// Given in the file.
+    Given {
+        /// A of (5).
+        a: DMatrix<f64>,
+        /// B of (5).
+        b: DMatrix<f64>,
+    },
 }
 
 /// The controller LMI objective (55)-(58).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
+    /// Any feasible point (docs/readings.md R16).
     Feasibility,
+    /// Smallest gains.
     MinGain,
+    /// Largest margin.
     MaxMargin,
 }
 
 /// Design choices of the file's `[design]` table.
 #[derive(Debug, Clone)]
 pub struct DesignChoices {
+    /// The linear dominant model (5).
     pub dominant: Dominant,
     /// A_j^s (n_y x n_y) of (18)-(20), Hurwitz.
     pub a_s: DMatrix<f64>,
+    /// lambda of the controller LMI (55)-(58).
     pub lambda: f64,
+    /// alpha of the injection (19).
     pub alpha: f64,
+    /// The controller LMI objective.
     pub objective: Objective,
 }
 
 /// Gains published with a model (the paper's (63)-(64)), available as an explicit override.
 #[derive(Debug, Clone)]
 pub struct PublishedGains {
+    /// G1 (n_x x n_y) of (32), if published.
     pub g1: Option<DMatrix<f64>>,
+    /// G2 (n_x x n_y) of (32), if published.
     pub g2: Option<DMatrix<f64>>,
     /// K_i, one n_u x n_x matrix per rule.
     pub k: Vec<DMatrix<f64>>,
@@ -110,6 +137,7 @@ pub struct PlantSpec {
     pub xi: Vec<Expr>,
     /// Parameter names and default values (the example: c = 0.5 in xi = c x2).
     pub parameters: Vec<(String, f64)>,
+    /// The initial state.
     pub x0: Vec<f64>,
 }
 
@@ -130,22 +158,35 @@ pub struct Region {
 /// A validated TS model: sizes agree, memberships are a partition of unity on the region, C has full row rank.
 #[derive(Debug, Clone)]
 pub struct TsModel {
+    /// The model's name (FMU model names derive from it).
     pub name: String,
+    /// Free text.
     pub description: String,
     /// Names of x, u, y (FMU variable names and expression variables).
     pub state_names: Vec<String>,
+    /// Names of u.
     pub input_names: Vec<String>,
+    /// Names of y.
     pub output_names: Vec<String>,
     /// Premise variables z: names, and expressions in the output names (z is measured).
     pub premise_names: Vec<String>,
+    /// The premise expressions, one per premise name.
     pub premise: Vec<Expr>,
+    /// The rules of (2).
     pub rules: Vec<Rule>,
+    /// C (n_y x n_x) of (1).
     pub c: DMatrix<f64>,
+    /// R (n_x x n_xi) of (1).
     pub r: DMatrix<f64>,
+    /// The nonlinear plant, if given (`[plant]`).
     pub plant: Option<PlantSpec>,
+    /// The bounds of the Theorem.
     pub bounds: Bounds,
+    /// `[design]`.
     pub design: DesignChoices,
+    /// `[published]`, if given.
     pub published: Option<PublishedGains>,
+    /// `[region]`, if given.
     pub region: Option<Region>,
     /// Units of states, inputs, outputs and plant parameters (`[units]`; empty: none given).
     pub units: crate::units::Units,

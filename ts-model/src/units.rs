@@ -7,13 +7,16 @@ use std::collections::BTreeMap;
 /// The unit (and optional display unit) of one variable, as named in `[units]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct VariableUnit {
+    /// The unit, e.g. `rad`.
     pub unit: String,
+    /// The display unit, e.g. `deg`, if given.
     pub display: Option<String>,
 }
 
 /// `[units]` by variable name (states, inputs, outputs, plant parameters). Empty: no units.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Units {
+    /// Variable name -> its unit.
     pub of: BTreeMap<String, VariableUnit>,
 }
 

@@ -233,6 +233,7 @@ impl Expr {
         top
     }
 
+    /// The source text.
     pub fn source(&self) -> &str {
         &self.source
     }

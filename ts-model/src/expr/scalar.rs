@@ -5,6 +5,7 @@ use super::{Expr, Op};
 
 /// The operations a scalar type needs for [`Expr::eval_with`]: f64 here, intervals and
 /// interval duals in the design crate (rigorous bounds). Semantics follow [`Expr::eval`].
+#[allow(missing_docs)] // Each method is the f64 function of the same name ([`Expr::eval`]).
 pub trait ExprScalar: Clone {
     fn constant(c: f64) -> Self;
     fn neg(&self) -> Self;

@@ -11,6 +11,7 @@ use toml::Value;
 
 /// Grid points per axis accepted in `[region]`, and the largest full grid (x and u) psi samples.
 pub const MAX_POINTS: i64 = 1001;
+/// See [`MAX_POINTS`].
 pub const MAX_GRID: f64 = 1e7;
 
 struct Sizes {

@@ -23,8 +23,11 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: {field}: {message}")]
 pub struct ModelError {
+    /// The file, as given.
     pub file: String,
+    /// The field, with 0-based indices (`rules[1].A`).
     pub field: String,
+    /// What is wrong, with the line where it can be found.
     pub message: String,
 }
 

@@ -13,11 +13,13 @@ use crate::TsModel;
 pub struct SimOptions {
     /// Communication step (zero-order hold of u and y).
     pub h: f64,
+    /// End time.
     pub t_end: f64,
     /// Plant initial state; `None`: the model file's plant x0.
     pub x0: Option<Vec<f64>>,
     /// Observer initial state; `None`: zeros.
     pub x_hat0: Option<Vec<f64>>,
+    /// Discretisation of the injection.
     pub injection: Injection,
     /// Internal step of the observer.
     pub observer_dt: f64,
@@ -46,27 +48,38 @@ impl Default for SimOptions {
 /// held over [t[k], t[k+1]) (the last row: the input computed at t_end).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
+    /// n_x.
     pub nx: usize,
+    /// n_u.
     pub nu: usize,
+    /// Sample times.
     pub t: Vec<f64>,
+    /// Plant states, row-major (one row of n_x per sample).
     pub x: Vec<f64>,
+    /// Observer estimates, row-major.
     pub x_hat: Vec<f64>,
+    /// Inputs, row-major (one row of n_u per sample).
     pub u: Vec<f64>,
 }
 
 impl Trajectory {
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
     }
+    /// No samples.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+    /// x at sample k.
     pub fn x_at(&self, k: usize) -> &[f64] {
         &self.x[k * self.nx..(k + 1) * self.nx]
     }
+    /// x_hat at sample k.
     pub fn x_hat_at(&self, k: usize) -> &[f64] {
         &self.x_hat[k * self.nx..(k + 1) * self.nx]
     }
+    /// u at sample k.
     pub fn u_at(&self, k: usize) -> &[f64] {
         &self.u[k * self.nu..(k + 1) * self.nu]
     }
@@ -100,6 +113,8 @@ impl Trajectory {
     }
 }
 
+/// Why [`simulate`] stopped.
+#[allow(missing_docs)] // The variants' fields are named by their messages.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     #[error(transparent)]

@@ -19,6 +19,7 @@ pub type Plant = PlantIntegrator;
 pub use validity::Validity;
 
 /// Why a step (or a control evaluation) was refused; the caller's state is left unchanged.
+#[allow(missing_docs)] // The variants' fields are named by their messages.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum StepError {
     #[error("{quantity}[{index}] is not finite ({value})")]

@@ -17,6 +17,7 @@ use crate::TsModel;
 pub const DEFAULT_DT: f64 = 5e-4;
 
 /// A plant that cannot be built or a parameter that cannot be set.
+#[allow(missing_docs)] // The variants' fields are named by their messages.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
     #[error("model {0} has no [plant] section")]
@@ -173,12 +174,15 @@ impl PlantIntegrator {
         })
     }
 
+    /// n_x.
     pub fn nx(&self) -> usize {
         self.nx
     }
+    /// n_u.
     pub fn nu(&self) -> usize {
         self.nu
     }
+    /// n_y.
     pub fn ny(&self) -> usize {
         self.ny
     }
@@ -188,6 +192,7 @@ impl PlantIntegrator {
         &self.x0
     }
 
+    /// Names of the plant parameters, in the model file's order.
     pub fn parameter_names(&self) -> &[String] {
         &self.param_names
     }
@@ -197,6 +202,7 @@ impl PlantIntegrator {
         &self.rhs.vars[self.nx + self.nu..]
     }
 
+    /// The current value of the parameter `name`.
     pub fn parameter(&self, name: &str) -> Option<f64> {
         self.param_names
             .iter()
@@ -204,6 +210,7 @@ impl PlantIntegrator {
             .map(|i| self.parameters()[i])
     }
 
+    /// Set a parameter by name (finite values only).
     pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
         let i = self
             .param_names
@@ -235,10 +242,12 @@ impl PlantIntegrator {
         Ok(())
     }
 
+    /// The RK4 sub-step.
     pub fn dt(&self) -> f64 {
         self.dt
     }
 
+    /// Set the RK4 sub-step (finite, > 0).
     pub fn set_dt(&mut self, dt: f64) -> Result<(), PlantError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(PlantError::BadDt(dt));

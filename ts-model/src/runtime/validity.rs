@@ -18,6 +18,7 @@ pub struct Validity {
 }
 
 impl Validity {
+    /// The check of `region` (one [lo, hi] per state) and, if known, the sampled loop's h_max.
     pub fn new(region: Vec<[f64; 2]>, h_max: Option<f64>) -> Validity {
         Validity {
             region,

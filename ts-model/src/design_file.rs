@@ -77,6 +77,33 @@ pub fn digest(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
+/// The gains published with `model` (the paper's (63)-(64)) as a runtime gain set, or `None`
+/// if the file has no complete `[published]` G1, G2, K. alpha is the file's `design.alpha`.
+/// The paper publishes no P21; P21 = I is used: for n_y = 1, alpha ||P21|| P21^-1 = alpha for
+/// every P21 > 0, so the choice does not matter there.
+pub fn published_gains(model: &crate::TsModel) -> Option<ControllerGains> {
+    let p = model.published.as_ref()?;
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+            .collect()
+    };
+    if p.k.len() != model.s() {
+        return None;
+    }
+    let ny = model.ny();
+    Some(ControllerGains {
+        source: GainSource::Published,
+        g1: rows(p.g1.as_ref()?),
+        g2: rows(p.g2.as_ref()?),
+        k: p.k.iter().map(rows).collect(),
+        alpha: model.design.alpha,
+        p21: (0..ny)
+            .map(|i| (0..ny).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+            .collect(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,31 +134,4 @@ mod tests {
             .to_string();
         assert!(e.contains("gians"), "{e}");
     }
-}
-
-/// The gains published with `model` (the paper's (63)-(64)) as a runtime gain set, or `None`
-/// if the file has no complete `[published]` G1, G2, K. alpha is the file's `design.alpha`.
-/// The paper publishes no P21; P21 = I is used: for n_y = 1, alpha ||P21|| P21^-1 = alpha for
-/// every P21 > 0, so the choice does not matter there.
-pub fn published_gains(model: &crate::TsModel) -> Option<ControllerGains> {
-    let p = model.published.as_ref()?;
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-            .collect()
-    };
-    if p.k.len() != model.s() {
-        return None;
-    }
-    let ny = model.ny();
-    Some(ControllerGains {
-        source: GainSource::Published,
-        g1: rows(p.g1.as_ref()?),
-        g2: rows(p.g2.as_ref()?),
-        k: p.k.iter().map(rows).collect(),
-        alpha: model.design.alpha,
-        p21: (0..ny)
-            .map(|i| (0..ny).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-            .collect(),
-    })
 }

@@ -51,7 +51,7 @@ use lower::{lower, Ins, CACHE_SIZE};
 use parse::{stack_depth, Parser};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Op {
+enum Op {
     Const(f64),
     Var(usize),
     Un(Un),

@@ -70,6 +70,9 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
+/// The raw file into a [`TsModel`], table by table. Long (about 140 lines) because it is one
+/// straight sequence of per-table conversions, most of them named helpers of this file, whose
+/// order fixes which error a file with several faults reports first.
 pub(super) fn assemble(raw: RawModel, text: &str) -> Result<TsModel, Bad> {
     check_model_name(&raw.name)?;
     for (list, field) in [

@@ -1,8 +1,11 @@
 //! The nonlinear plant (1): x' = f(x, u) + R xi(x, u), y = C x, integrated by classic RK4.
 //!
 //! Accuracy: RK4 with fixed sub-steps dt is 4th order; the global error over a fixed horizon
-//! is ~ C dt^4. Measured on the paper's plant under ZOH feedback over 1 s (tests/runtime_plant.rs):
-//! halving dt divides the error by 15-16, C ~ 2e2, so the default dt = 1e-4 gives ~2e-14.
+//! is ~ C dt^4 (halving dt divides it by 15-16, tests/runtime_plant.rs). The default dt = 5e-4
+//! (two sub-steps per 1 ms communication step) against a dt = 1e-5 reference
+//! (`default_dt_meets_the_fine_reference`): the open loop over 0.5 s within 1.5e-10 relative,
+//! the Fig. 1 closed loop within 3e-13; dt = 1e-4 costs 5x more for 1.6e-14, dt = 1e-3 leaves
+//! 2.4e-9 on the open loop.
 //! u is held over a step (zero-order hold), so the right-hand side is smooth within a step.
 
 use super::linalg::{mat_vec_add, norm};
@@ -10,10 +13,11 @@ use super::{check_finite, check_len, substep_count, StepError};
 use crate::expr::Expr;
 use crate::TsModel;
 
-/// Default RK4 sub-step.
-pub const DEFAULT_DT: f64 = 1e-4;
+/// Default RK4 sub-step (issue 13: 5x cheaper than 1e-4, accuracy in the module docs).
+pub const DEFAULT_DT: f64 = 5e-4;
 
 /// A plant that cannot be built or a parameter that cannot be set.
+#[allow(missing_docs)] // The variants' fields are named by their messages.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
     #[error("model {0} has no [plant] section")]
@@ -170,12 +174,15 @@ impl PlantIntegrator {
         })
     }
 
+    /// n_x.
     pub fn nx(&self) -> usize {
         self.nx
     }
+    /// n_u.
     pub fn nu(&self) -> usize {
         self.nu
     }
+    /// n_y.
     pub fn ny(&self) -> usize {
         self.ny
     }
@@ -185,6 +192,7 @@ impl PlantIntegrator {
         &self.x0
     }
 
+    /// Names of the plant parameters, in the model file's order.
     pub fn parameter_names(&self) -> &[String] {
         &self.param_names
     }
@@ -194,6 +202,7 @@ impl PlantIntegrator {
         &self.rhs.vars[self.nx + self.nu..]
     }
 
+    /// The current value of the parameter `name`.
     pub fn parameter(&self, name: &str) -> Option<f64> {
         self.param_names
             .iter()
@@ -201,6 +210,7 @@ impl PlantIntegrator {
             .map(|i| self.parameters()[i])
     }
 
+    /// Set a parameter by name (finite values only).
     pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
         let i = self
             .param_names
@@ -232,10 +242,12 @@ impl PlantIntegrator {
         Ok(())
     }
 
+    /// The RK4 sub-step.
     pub fn dt(&self) -> f64 {
         self.dt
     }
 
+    /// Set the RK4 sub-step (finite, > 0).
     pub fn set_dt(&mut self, dt: f64) -> Result<(), PlantError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(PlantError::BadDt(dt));

@@ -76,7 +76,7 @@ def test_plant_alone_follows_59(exported, u, c):
     assert np.allclose(res["time"], np.arange(len(res)) * 1e-3, atol=1e-12)
     ref = scipy_plant([1.0, 0.5], u, c, res["time"])
     err = np.abs(x - ref).max(axis=1) / np.maximum(1.0, np.abs(ref).max(axis=1))
-    # RK4 at dt = 1e-4 (the plant's default sub-step): its relative error is ~1e-12 here.
+    # RK4 at dt = 5e-4 (the plant's default sub-step): its relative error is ~1.5e-10 here.
     assert err.max() < 1e-9, f"max relative error {err.max():.2e} at t = {res['time'][err.argmax()]}"
     assert np.array_equal(res["y[1]"], res["x[2]"]), "y = C x = x2"
     assert np.linalg.norm(x[-1]) > 5 * np.linalg.norm(x[0]), "the open loop diverges, as (59) does"

@@ -70,6 +70,7 @@ pub struct Certificate {
 }
 
 impl Certificate {
+    #[allow(clippy::too_many_arguments)] // the design's results, each a part of the certificate
     pub fn new(
         model: &TsModel,
         tr: &Transform,

@@ -645,7 +645,7 @@ impl Interval {
             return Interval::ONE; // powf(x, 0) = 1 for every x, NaN included
         }
         let m = n.unsigned_abs();
-        let r = if m % 2 == 0 {
+        let r = if m.is_multiple_of(2) {
             let (a, b) = (self.mig(), self.mag());
             Interval {
                 lo: Interval::powi_pos(a, m).0,

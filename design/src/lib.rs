@@ -15,6 +15,8 @@
 #![warn(missing_docs)]
 // One exception, in blas.rs: OpenBLAS's thread setter (a C function without pointers).
 #![deny(unsafe_code)]
+// `!(x > 0.0)` is meant: it also refuses NaN. Indices name matrix entries of the LMIs.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 extern crate openblas_src;
 

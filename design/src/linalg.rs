@@ -139,6 +139,32 @@ pub fn row_echelon(m: &DMatrix<f64>) -> DMatrix<f64> {
     a.rows(0, r0).into_owned()
 }
 
+/// Gram-Schmidt on the rows of `m` (full row rank), in order: the rows of the result are
+/// orthonormal and span the row space of `m`.
+pub fn orthonormal_rows(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut q = m.clone();
+    for r in 0..q.nrows() {
+        let mut v = q.row(r).into_owned();
+        for p in 0..r {
+            let qp = q.row(p).into_owned();
+            let c = v.dot(&qp);
+            v -= qp * c;
+        }
+        let n = v.norm();
+        q.row_mut(r).copy_from(&(v / n));
+    }
+    q
+}
+
+/// Symmetric square root of a symmetric positive semidefinite matrix.
+pub fn sym_sqrt(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    let e = s.symmetric_eigen();
+    let d = DMatrix::from_diagonal(&e.eigenvalues.map(|l| l.max(0.0).sqrt()));
+    let r = &e.eigenvectors * d * e.eigenvectors.transpose();
+    (&r + r.transpose()) * 0.5
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,30 +203,4 @@ mod tests {
         assert!(max_real_eig(&mat(&[&[0.0, 1.0], &[-2.0, -3.0]])) < 0.0);
         assert!((max_real_eig(&mat(&[&[0.0, 1.0], &[-1.0, 0.0]]))).abs() < 1e-12);
     }
-}
-
-/// Gram-Schmidt on the rows of `m` (full row rank), in order: the rows of the result are
-/// orthonormal and span the row space of `m`.
-pub fn orthonormal_rows(m: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut q = m.clone();
-    for r in 0..q.nrows() {
-        let mut v = q.row(r).into_owned();
-        for p in 0..r {
-            let qp = q.row(p).into_owned();
-            let c = v.dot(&qp);
-            v -= qp * c;
-        }
-        let n = v.norm();
-        q.row_mut(r).copy_from(&(v / n));
-    }
-    q
-}
-
-/// Symmetric square root of a symmetric positive semidefinite matrix.
-pub fn sym_sqrt(m: &DMatrix<f64>) -> DMatrix<f64> {
-    let s = (m + m.transpose()) * 0.5;
-    let e = s.symmetric_eigen();
-    let d = DMatrix::from_diagonal(&e.eigenvalues.map(|l| l.max(0.0).sqrt()));
-    let r = &e.eigenvectors * d * e.eigenvectors.transpose();
-    (&r + r.transpose()) * 0.5
 }

@@ -372,7 +372,7 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
             if !names.contains(c) {
                 continue;
             }
-            let s = sdp.solve_filtered(|n| stage(n).map_or(true, |k| k <= st));
+            let s = sdp.solve_filtered(|n| stage(n).is_none_or(|k| k <= st));
             if !s.status.has_solution() {
                 result.first_failure = Some(c.to_string());
                 result.diagnosis.push(format!(

@@ -1133,7 +1133,7 @@ fn run<const N: usize, B: BoxScalar>(st: &Setup, opts: &Options) -> Result<Rigor
         psi0 = vanishes(&mut a, Which::Psi, &zeros, &zeros, v);
         rxi0 = vanishes(&mut a, Which::Rxi, &zeros, &zeros, v);
         boxes += 3;
-        if !g0 && !(psi0 && rxi0) {
+        if !(g0 || (psi0 && rxi0)) {
             k8_why = Some("not provable: g(0, u) = psi + R xi at x = 0 is not proved zero".into());
         }
     }

@@ -11,7 +11,8 @@ pub const READINGS: [&str; 2] = [
     "Integration: u is held over each communication step, which is split into ceil(h/dt) \
      equal classic RK4 sub-steps. Measured on the paper's plant under a 10 ms held state \
      feedback over 1 s: error 5.5e-8 at dt = 1e-2, 3.5e-9 at 5e-3, 2.3e-10 at 2.5e-3 \
-     (ratio 15-16 per halving, 4th order); at the default dt = 1e-4 it is at rounding level.",
+     (ratio 15-16 per halving, 4th order); at the default dt = 5e-4 the open loop's relative \
+     error is 1.5e-10 and the Fig. 1 loop moves by 2.8e-13 against dt = 1e-5.",
 ];
 
 /// The opening paragraph (HTML); the model's name and description go through `escape`, the

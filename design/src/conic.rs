@@ -1,9 +1,10 @@
 //! The conic form clarabel solves, `min q'x, A x + s = b, s in K`, built from the LMIs of
 //! [`crate::lmi::Sdp`], and the solver's settings.
 
-use crate::lmi::{Affine, SdpSolution, SdpStatus};
+use crate::affine::Affine;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::DMatrix;
 
 /// The sizes of one conic problem: what memory and time grow with.
 #[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
@@ -148,5 +149,66 @@ impl Conic {
             build_time: 0.0,
             size: self.size,
         }
+    }
+}
+
+/// How a solve ended, reduced to what the design needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SdpStatus {
+    /// Solved to clarabel's tolerances.
+    Solved,
+    /// Solved to clarabel's reduced tolerances.
+    AlmostSolved,
+    /// A certificate of primal infeasibility.
+    Infeasible,
+    /// Infeasible to the reduced tolerances.
+    AlmostInfeasible,
+    /// A certificate of dual infeasibility.
+    Unbounded,
+    /// Iteration/time limit, numerical error, no progress.
+    Failed,
+}
+
+impl SdpStatus {
+    /// Solved or almost solved: `x` is a solution.
+    pub fn has_solution(self) -> bool {
+        matches!(self, SdpStatus::Solved | SdpStatus::AlmostSolved)
+    }
+    /// Infeasible or almost infeasible.
+    pub fn is_infeasible(self) -> bool {
+        matches!(self, SdpStatus::Infeasible | SdpStatus::AlmostInfeasible)
+    }
+}
+
+/// A solve's outcome.
+#[derive(Debug, Clone)]
+pub struct SdpSolution {
+    /// How the solve ended.
+    pub status: SdpStatus,
+    /// clarabel's own status name, for reports.
+    pub solver_status: String,
+    /// The scalar decision variables at the solution.
+    pub x: Vec<f64>,
+    /// `c' x` at the solution.
+    pub objective: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// clarabel's setup and solve (s).
+    pub solve_time: f64,
+    /// Building the conic data from the LMIs (s).
+    pub build_time: f64,
+    /// The conic problem's sizes.
+    pub size: SdpSize,
+}
+
+impl SdpSolution {
+    /// The value of `e` at the solution.
+    pub fn value(&self, e: &Affine) -> DMatrix<f64> {
+        e.eval(&self.x)
+    }
+    /// The value of a 1 x 1 `e` at the solution.
+    pub fn scalar(&self, e: &Affine) -> f64 {
+        e.eval(&self.x)[(0, 0)]
     }
 }

@@ -20,6 +20,8 @@
 
 extern crate openblas_src;
 
+#[allow(missing_docs)] // moved from lmi with its helpers; to do
+mod affine;
 mod blas;
 #[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod bounds;

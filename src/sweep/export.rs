@@ -152,8 +152,8 @@ struct Exported {
 /// Exports the plant and one controller per gain set into `out/fmus/`.
 fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Result<Exported> {
     let model_path = model.map(Path::to_path_buf);
-    let m = crate::commands::load_model(model_path.as_ref())
-        .map_err(|e| spec_err(spec, "export.model", e))?;
+    let m =
+        crate::load_model(model_path.as_ref()).map_err(|e| spec_err(spec, "export.model", e))?;
     let origin = model.map_or("the built-in paper example".to_string(), |p| {
         p.display().to_string()
     });

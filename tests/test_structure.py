@@ -429,7 +429,7 @@ def test_no_path_attribute():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: 4 on main: design/tests/common/mod.rs:2, design/tests/sampled.rs:42, tests/export_common/mod.rs:2, ts-model/tests/runtime_common/mod.rs:2")
+@pytest.mark.xfail(strict=False, reason="still open (issue 11): design/tests/common/mod.rs, design/tests/sampled.rs, ts-model/tests/runtime_common/mod.rs")
 def test_allow_dead_code_only_in_the_test_kit():
     bad = []
     for p in rust_files():
@@ -441,7 +441,7 @@ def test_allow_dead_code_only_in_the_test_kit():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: 6 files on main: design/src/{bounds,interval,lmi,rigorous}.rs, modelDescription/src/validate.rs, ts-model/src/expr.rs")
+@pytest.mark.xfail(strict=False, reason="still open (issue 11): design/src/{bounds,interval,lmi,rigorous}.rs, modelDescription/src/validate.rs, src/sweep/{plot,spec}.rs")
 def test_no_production_file_over_500_lines():
     bad = []
     for p in production_files():
@@ -482,7 +482,7 @@ def long_functions(src):
     return out
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: 13 functions on main (design 9, both table.rs describe, validate.rs check_info, file/assemble.rs assemble)")
+@pytest.mark.xfail(strict=False, reason="still open (issue 11): 15 functions in design/src, src/sweep, validate.rs check_info, file/assemble.rs assemble")
 def test_no_production_function_over_100_lines_unless_one_algorithm():
     bad = [f"{p}:{line}: fn {name} is {n} lines (limit {MAX_FN_LINES}; or a comment saying "
            f"why it is one algorithm in the 3 lines above it)"
@@ -490,7 +490,6 @@ def test_no_production_function_over_100_lines_unless_one_algorithm():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: on main: fmi2/src instance <-> guard and instance <-> fmustate")
 def test_no_module_cycle_in_any_crate():
     bad = []
     for crate, root_file, kind in crate_roots():
@@ -504,7 +503,7 @@ def test_no_module_cycle_in_any_crate():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: on main: no forbid(unsafe_code) in design, both model crates, both FMU cdylib crates, src/main.rs")
+@pytest.mark.xfail(strict=False, reason="still open (issue 11): design has deny(unsafe_code), not forbid: design/src/blas.rs sets the OpenBLAS thread count")
 def test_only_fmi2_may_be_unsafe():
     bad = []
     for crate, root_file, kind in crate_roots():
@@ -519,7 +518,6 @@ def test_only_fmi2_may_be_unsafe():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main at 8b952d5: 10 lines on main: BENCHMARKS.md, design/src/controller.rs, fuzz/seeds/model_file/*.toml, scripts/cvxpy_design.py, tests/cli_errors.rs, ts-model/tests/{closed_loop.rs,runtime_common/mod.rs}")
 def test_no_reference_to_notes_md():
     bad = []
     for p in tracked():

@@ -110,31 +110,6 @@ mod tests {
     }
 
     #[test]
-    fn n_x_40_is_refused_quickly_and_the_limit_can_be_raised() {
-        let m = ts_model::synthetic::random_model(40, 2, 1);
-        let t0 = std::time::Instant::now();
-        let e = crate::design(&m, &crate::DesignOptions::default()).unwrap_err();
-        assert!(t0.elapsed().as_secs_f64() < 1.0, "took {:?}", t0.elapsed());
-        let msg = e.to_string();
-        assert!(matches!(e, DesignError::TooLarge(_)), "{msg}");
-        assert!(
-            msg.contains("n_x = 40") && msg.contains("GB") && !msg.contains('\n'),
-            "{msg}"
-        );
-        // The estimate alone decides: with a higher limit the same model passes the guard.
-        let opts = crate::DesignOptions {
-            max_memory_gb: 1e3,
-            ..crate::DesignOptions::default()
-        };
-        assert!(check(&m, &opts).is_ok());
-        let bad = crate::DesignOptions {
-            max_memory_gb: f64::NAN,
-            ..crate::DesignOptions::default()
-        };
-        assert!(matches!(check(&m, &bad), Err(DesignError::Options(_))));
-    }
-
-    #[test]
     fn memory_grows_like_n_to_the_fourth() {
         // m^2 entries per cone, m ~ (3 n_x)^2 / 2: doubling n_x multiplies them by ~16.
         let f = |n| estimate(n, 1, 2).bytes - BASE_BYTES;

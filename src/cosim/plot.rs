@@ -6,6 +6,7 @@ use crate::package::atomic;
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -319,8 +320,16 @@ pub fn render_png(title: &str, runs: &[Run]) -> Result<Vec<u8>> {
         let root = BitMapBackend::with_buffer(&mut rgb, (w * SS, h * SS)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let (top, body) = root.split_vertically(TITLE_HEIGHT * SS);
-        top.titled(title, ("sans-serif", px(30)))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+        // Centred in its band: `titled` anchors the text's top at the edge and clips the ascent.
+        let style = ("sans-serif", px(30))
+            .into_text_style(&top)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        top.draw_text(
+            title,
+            &style,
+            ((w * SS / 2) as i32, (TITLE_HEIGHT * SS / 2) as i32),
+        )
+        .map_err(|e| anyhow!("plot: {e}"))?;
         for (row, r) in body.split_evenly((runs.len(), 1)).iter().zip(runs) {
             let (left, right) = row.split_horizontally(WIDTH * SS * 3 / 5);
             let t_final = *r.traj.t.last().unwrap();

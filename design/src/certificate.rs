@@ -11,6 +11,7 @@ use crate::transform::Transform;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use serde_json::{json, Value};
+use ts_model::model::Region;
 use ts_model::TsModel;
 
 /// What the certificate guarantees.
@@ -251,49 +252,18 @@ fn validity(
         .as_ref()
         .map(|p| DMatrix::from_column_slice(nx, 1, &p.x0))
         .unwrap_or_else(|| DMatrix::zeros(nx, 1));
-    // The controller starts at x_hat0 = 0 (its default).
+    // (a) The controller starts at x_hat0 = 0 (its default).
     let ev = &tr.t * &x0;
     let e0_v11 = ev.rows(0, tr.n1).norm();
     let e0_v21 = ev.rows(tr.n1, tr.ny).norm();
     let start_in_e = e0_v11 <= od.k.ev11 && e0_v21 <= od.k.ev21;
+    // (b) Each constraint on the level c of V, in order; the first smallest wins.
     let mut limits: Vec<(f64, String)> = Vec::new();
-    let mut limit = |c: f64, why: String| limits.push((c, why));
     let x0_in_region = match &model.region {
         Some(r) => {
-            for (j, [lo, hi]) in r.x.iter().enumerate() {
-                let m = if *lo <= 0.0 && *hi >= 0.0 {
-                    lo.abs().min(hi.abs())
-                } else {
-                    0.0
-                };
-                limit(
-                    m * m / h[(j, j)],
-                    format!("region of {}", model.state_names[j]),
-                );
-            }
+            region_limits(model, r, h, &mut limits);
             if !r.u.is_empty() {
-                // u = -K_z (x - T^-1 e_v): max |k'(x - T^-1 e_v)| = sqrt(c (k'Hk + k'T^-1 Pv^-1 T^-T k)).
-                if let Some(pv_inv) = pv.clone().try_inverse() {
-                    let m = &tr.t_inv * pv_inv * tr.t_inv.transpose();
-                    for kl in k {
-                        for (j, [lo, hi]) in r.u.iter().enumerate() {
-                            let row = kl.row(j).transpose();
-                            let q = (row.transpose() * h * &row)[(0, 0)]
-                                + (row.transpose() * &m * &row)[(0, 0)];
-                            let ub = if *lo <= 0.0 && *hi >= 0.0 {
-                                lo.abs().min(hi.abs())
-                            } else {
-                                0.0
-                            };
-                            if q > 0.0 {
-                                limit(
-                                    ub * ub / q,
-                                    format!("input range of {}", model.input_names[j]),
-                                );
-                            }
-                        }
-                    }
-                }
+                input_limits(model, r, tr, h, pv, k, &mut limits);
             }
             r.x.iter()
                 .zip(x0.iter())
@@ -301,17 +271,11 @@ fn validity(
         }
         None => {
             notes.push("the model has no [region]: no level set is computed".into());
-            limit(0.0, "no region".into());
+            limits.push((0.0, "no region".into()));
             false
         }
     };
-    let n1 = tr.n1;
-    if n1 > 0 {
-        let (p11min, _) = sym_eig_range(&pv.view((0, 0), (n1, n1)).into_owned());
-        limit(od.k.ev11 * od.k.ev11 * p11min, "E11".into());
-    }
-    let (p21min, _) = sym_eig_range(&pv.view((n1, n1), (tr.ny, tr.ny)).into_owned());
-    limit(od.k.ev21 * od.k.ev21 * p21min, "E21".into());
+    e_limits(tr, od, pv, &mut limits);
     let (mut level, limited) =
         limits
             .into_iter()
@@ -325,15 +289,7 @@ fn validity(
     if !level.is_finite() {
         level = 0.0;
     }
-    let e = ((h + h.transpose()) * 0.5).symmetric_eigen();
-    let semi_axes = e
-        .eigenvalues
-        .iter()
-        .map(|l| (level * l.max(0.0)).sqrt())
-        .collect();
-    let axes = (0..nx)
-        .map(|c| e.eigenvectors.column(c).iter().copied().collect())
-        .collect();
+    let (semi_axes, axes) = x_section(h, level, nx);
     Validity {
         e0_v11,
         e0_v21,
@@ -348,4 +304,78 @@ fn validity(
         h_max_computed: false,
         notes,
     }
+}
+
+/// The half-width m_j of each state's range around 0 limits c to m_j^2 / H_jj.
+fn region_limits(model: &TsModel, r: &Region, h: &DMatrix<f64>, limits: &mut Vec<(f64, String)>) {
+    for (j, [lo, hi]) in r.x.iter().enumerate() {
+        let m = if *lo <= 0.0 && *hi >= 0.0 {
+            lo.abs().min(hi.abs())
+        } else {
+            0.0
+        };
+        limits.push((
+            m * m / h[(j, j)],
+            format!("region of {}", model.state_names[j]),
+        ));
+    }
+}
+
+/// u = -K_z (x - T^-1 e_v): max |k'(x - T^-1 e_v)| = sqrt(c (k'Hk + k'T^-1 Pv^-1 T^-T k))
+/// must stay inside each input's range, for every K_l.
+fn input_limits(
+    model: &TsModel,
+    r: &Region,
+    tr: &Transform,
+    h: &DMatrix<f64>,
+    pv: &DMatrix<f64>,
+    k: &[DMatrix<f64>],
+    limits: &mut Vec<(f64, String)>,
+) {
+    let Some(pv_inv) = pv.clone().try_inverse() else {
+        return;
+    };
+    let m = &tr.t_inv * pv_inv * tr.t_inv.transpose();
+    for kl in k {
+        for (j, [lo, hi]) in r.u.iter().enumerate() {
+            let row = kl.row(j).transpose();
+            let q = (row.transpose() * h * &row)[(0, 0)] + (row.transpose() * &m * &row)[(0, 0)];
+            let ub = if *lo <= 0.0 && *hi >= 0.0 {
+                lo.abs().min(hi.abs())
+            } else {
+                0.0
+            };
+            if q > 0.0 {
+                limits.push((
+                    ub * ub / q,
+                    format!("input range of {}", model.input_names[j]),
+                ));
+            }
+        }
+    }
+}
+
+/// The level set must lie inside E: c <= ev11^2 min eig(Pv^11) and ev21^2 min eig(Pv^22).
+fn e_limits(tr: &Transform, od: &ObserverData, pv: &DMatrix<f64>, limits: &mut Vec<(f64, String)>) {
+    let n1 = tr.n1;
+    if n1 > 0 {
+        let (p11min, _) = sym_eig_range(&pv.view((0, 0), (n1, n1)).into_owned());
+        limits.push((od.k.ev11 * od.k.ev11 * p11min, "E11".into()));
+    }
+    let (p21min, _) = sym_eig_range(&pv.view((n1, n1), (tr.ny, tr.ny)).into_owned());
+    limits.push((od.k.ev21 * od.k.ev21 * p21min, "E21".into()));
+}
+
+/// Semi-axes sqrt(c lambda_k(H)) and directions of the x-section x' H^-1 x <= c.
+fn x_section(h: &DMatrix<f64>, level: f64, nx: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let e = ((h + h.transpose()) * 0.5).symmetric_eigen();
+    let semi_axes = e
+        .eigenvalues
+        .iter()
+        .map(|l| (level * l.max(0.0)).sqrt())
+        .collect();
+    let axes = (0..nx)
+        .map(|c| e.eigenvectors.column(c).iter().copied().collect())
+        .collect();
+    (semi_axes, axes)
 }

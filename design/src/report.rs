@@ -163,169 +163,199 @@ fn write_controller(f: &mut fmt::Formatter<'_>, c: &ControllerResult) -> fmt::Re
 
 impl fmt::Display for Design {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "design of {}: {}",
-            self.model_name,
-            if self.passed() { "CERTIFIED" } else { "FAILED" }
-        )?;
-        writeln!(f, "readings used ({:?}):", self.observer.reading)?;
-        for r in readings(self) {
-            writeln!(f, "  {r}")?;
-        }
-        let b = &self.dominant.blocks;
-        writeln!(
-            f,
-            "dominant model ({:?}): A_j = {}, B_j = {}",
-            self.dominant.source,
-            M(&self.dominant.a),
-            M(&self.dominant.b)
-        )?;
-        writeln!(f, "T (10) = {}", M(&self.transform.t))?;
-        writeln!(
-            f,
-            "blocks of T A_j T^-1: a11 = {}, a12 = {}, a21 = {}, a22 = {}; A_s = {}",
-            M(&b.a11),
-            M(&b.a12),
-            M(&b.a21),
-            M(&b.a22),
-            M(&self.a_s)
-        )?;
-        writeln!(
-            f,
-            "observer gains (32): G1 = {}, G2 = {}",
-            M(&self.gains32.g1),
-            M(&self.gains32.g2)
-        )?;
-        let bd = &self.bounds;
-        writeln!(
-            f,
-            "bounds ({:?} used; {} x samples, {} (x,u) samples):",
-            bd.choice, bd.samples_x, bd.samples_xu
-        )?;
-        for r in &bd.rows {
-            let flag = if r.violated {
-                "stated VIOLATED"
-            } else if r.loose {
-                "stated loose"
-            } else {
-                ""
-            };
-            let comp = r.computed.map_or("-".to_string(), |c| format!("{c:.6}"));
-            let samp = r.sampled.map_or("-".to_string(), |c| format!("{c:.6}"));
-            writeln!(
-                f,
-                "  {}: stated {:<8} proved <= {:<10} sampled {:<10} used {:.6} ({:?}{}) {flag} [{}]",
-                r.name,
-                r.stated,
-                comp,
-                samp,
-                r.used,
-                r.origin,
-                if r.proved { ", proved" } else { ", NOT proved" },
-                r.method
-            )?;
-        }
-        for n in &bd.notes {
-            writeln!(f, "  note: {n}")?;
-        }
-        let o = &self.observer;
-        writeln!(
-            f,
-            "observer (47) at lambda = {}, k2 = {}, alpha = {}: solver {}",
-            o.lambda, o.k2, o.alpha.alpha, o.solver_status
-        )?;
-        for n in &o.necessary {
-            writeln!(f, "  necessary condition violated: {n}")?;
-        }
-        for n in &o.diagnosis {
-            writeln!(f, "  diagnosis: {n}")?;
-        }
-        if let Some(c) = &o.certificate {
-            writeln!(
-                f,
-                "  P11 = {}, P21 = {}, Q~ = {}, Q21 = {}, ||P11||/||P21|| = {:.6}",
-                M(&c.p11),
-                M(&c.p21),
-                M(&c.q_tilde),
-                M(&c.q21),
-                o.ratio.unwrap_or(f64::NAN)
-            )?;
-        }
-        write_checks(f, &o.checks)?;
+        write_model(f, self)?;
+        write_bounds(f, self)?;
+        write_observer(f, self)?;
         writeln!(f, "controller (55)-(58):")?;
         write_controller(f, &self.controller)?;
         if let Some(v) = &self.verification {
             writeln!(f, "published gains:")?;
             write_controller(f, v)?;
         }
-        let g = &self.file.gains;
-        writeln!(
-            f,
-            "exported gains: {:?} (objective {})",
-            g.source,
-            self.controller
-                .objective
-                .map(objective_name)
-                .unwrap_or("verify")
-        )?;
-        writeln!(f, "  G1 = {:?}, G2 = {:?}, alpha = {}", g.g1, g.g2, g.alpha)?;
-        for (l, k) in g.k.iter().enumerate() {
-            writeln!(f, "  K_{} = {:?}", l + 1, k)?;
-        }
-        let c = &self.certificate;
-        writeln!(
-            f,
-            "certificate: {:?}{}",
-            c.guarantee,
-            c.first_failure
-                .as_ref()
-                .map(|x| format!(", first failing condition: {x}"))
-                .unwrap_or_default()
-        )?;
-        let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4e}"));
-        writeln!(
-            f,
-            "  margin of (55) {}, of (54) {}, scale-free (margin / ||H||) {}, decay rate {} 1/s",
-            opt(c.margin),
-            opt(c.margin_z),
-            opt(c.scale_free_margin),
-            opt(c.decay_rate)
-        )?;
-        if let Some(u) = c.ultimate_bound {
-            writeln!(f, "  k6 > 0: ||e_v|| ultimately below {u:.4e}")?;
-        }
-        if let Some(v) = &c.validity {
-            writeln!(
-                f,
-                "  start: ||e_v^11(0)|| = {:.4} (E11 {}), ||e_v^21(0)|| = {:.4} (E21 {}): {}; x0 {} the region",
-                v.e0_v11,
-                self.observer_data.k.ev11,
-                v.e0_v21,
-                self.observer_data.k.ev21,
-                if v.start_in_e { "within E" } else { "OUTSIDE E" },
-                if v.x0_in_region { "inside" } else { "OUTSIDE" }
-            )?;
-            writeln!(
-                f,
-                "  region of attraction: V <= {:.4e} (limited by {}); x semi-axes {:?}",
-                v.level, v.level_limited_by, v.semi_axes
-            )?;
-            if v.h_max_computed {
-                let show = |h: Option<f64>| {
-                    h.map_or("1 s (the whole scan)".to_string(), |h| format!("{h:.4e} s"))
-                };
-                writeln!(
-                    f,
-                    "  sampled loop stable at every vertex for h < {} (Gauss-Seidel), {} (Jacobi)",
-                    show(v.h_max),
-                    show(v.h_max_jacobi)
-                )?;
-            }
-        }
+        write_exported(f, self)?;
+        write_certificate(f, self)?;
         for x in &self.failures {
             writeln!(f, "FAILURE: {x}")?;
         }
         Ok(())
     }
+}
+
+/// The verdict, the readings, the dominant model (5), T (10), its blocks and (32).
+fn write_model(f: &mut fmt::Formatter<'_>, d: &Design) -> fmt::Result {
+    writeln!(
+        f,
+        "design of {}: {}",
+        d.model_name,
+        if d.passed() { "CERTIFIED" } else { "FAILED" }
+    )?;
+    writeln!(f, "readings used ({:?}):", d.observer.reading)?;
+    for r in readings(d) {
+        writeln!(f, "  {r}")?;
+    }
+    let b = &d.dominant.blocks;
+    writeln!(
+        f,
+        "dominant model ({:?}): A_j = {}, B_j = {}",
+        d.dominant.source,
+        M(&d.dominant.a),
+        M(&d.dominant.b)
+    )?;
+    writeln!(f, "T (10) = {}", M(&d.transform.t))?;
+    writeln!(
+        f,
+        "blocks of T A_j T^-1: a11 = {}, a12 = {}, a21 = {}, a22 = {}; A_s = {}",
+        M(&b.a11),
+        M(&b.a12),
+        M(&b.a21),
+        M(&b.a22),
+        M(&d.a_s)
+    )?;
+    writeln!(
+        f,
+        "observer gains (32): G1 = {}, G2 = {}",
+        M(&d.gains32.g1),
+        M(&d.gains32.g2)
+    )?;
+    Ok(())
+}
+
+/// The Theorem's bounds: stated, proved, sampled, used.
+fn write_bounds(f: &mut fmt::Formatter<'_>, d: &Design) -> fmt::Result {
+    let bd = &d.bounds;
+    writeln!(
+        f,
+        "bounds ({:?} used; {} x samples, {} (x,u) samples):",
+        bd.choice, bd.samples_x, bd.samples_xu
+    )?;
+    for r in &bd.rows {
+        let flag = if r.violated {
+            "stated VIOLATED"
+        } else if r.loose {
+            "stated loose"
+        } else {
+            ""
+        };
+        let comp = r.computed.map_or("-".to_string(), |c| format!("{c:.6}"));
+        let samp = r.sampled.map_or("-".to_string(), |c| format!("{c:.6}"));
+        writeln!(
+            f,
+            "  {}: stated {:<8} proved <= {:<10} sampled {:<10} used {:.6} ({:?}{}) {flag} [{}]",
+            r.name,
+            r.stated,
+            comp,
+            samp,
+            r.used,
+            r.origin,
+            if r.proved { ", proved" } else { ", NOT proved" },
+            r.method
+        )?;
+    }
+    for n in &bd.notes {
+        writeln!(f, "  note: {n}")?;
+    }
+    Ok(())
+}
+
+/// The observer conditions (47) and their certificate.
+fn write_observer(f: &mut fmt::Formatter<'_>, d: &Design) -> fmt::Result {
+    let o = &d.observer;
+    writeln!(
+        f,
+        "observer (47) at lambda = {}, k2 = {}, alpha = {}: solver {}",
+        o.lambda, o.k2, o.alpha.alpha, o.solver_status
+    )?;
+    for n in &o.necessary {
+        writeln!(f, "  necessary condition violated: {n}")?;
+    }
+    for n in &o.diagnosis {
+        writeln!(f, "  diagnosis: {n}")?;
+    }
+    if let Some(c) = &o.certificate {
+        writeln!(
+            f,
+            "  P11 = {}, P21 = {}, Q~ = {}, Q21 = {}, ||P11||/||P21|| = {:.6}",
+            M(&c.p11),
+            M(&c.p21),
+            M(&c.q_tilde),
+            M(&c.q21),
+            o.ratio.unwrap_or(f64::NAN)
+        )?;
+    }
+    write_checks(f, &o.checks)?;
+    Ok(())
+}
+
+/// The gains design.json exports.
+fn write_exported(f: &mut fmt::Formatter<'_>, d: &Design) -> fmt::Result {
+    let g = &d.file.gains;
+    writeln!(
+        f,
+        "exported gains: {:?} (objective {})",
+        g.source,
+        d.controller
+            .objective
+            .map(objective_name)
+            .unwrap_or("verify")
+    )?;
+    writeln!(f, "  G1 = {:?}, G2 = {:?}, alpha = {}", g.g1, g.g2, g.alpha)?;
+    for (l, k) in g.k.iter().enumerate() {
+        writeln!(f, "  K_{} = {:?}", l + 1, k)?;
+    }
+    Ok(())
+}
+
+/// The certificate: guarantee, margins, where it holds (docs/certificate.md).
+fn write_certificate(f: &mut fmt::Formatter<'_>, d: &Design) -> fmt::Result {
+    let c = &d.certificate;
+    writeln!(
+        f,
+        "certificate: {:?}{}",
+        c.guarantee,
+        c.first_failure
+            .as_ref()
+            .map(|x| format!(", first failing condition: {x}"))
+            .unwrap_or_default()
+    )?;
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4e}"));
+    writeln!(
+        f,
+        "  margin of (55) {}, of (54) {}, scale-free (margin / ||H||) {}, decay rate {} 1/s",
+        opt(c.margin),
+        opt(c.margin_z),
+        opt(c.scale_free_margin),
+        opt(c.decay_rate)
+    )?;
+    if let Some(u) = c.ultimate_bound {
+        writeln!(f, "  k6 > 0: ||e_v|| ultimately below {u:.4e}")?;
+    }
+    if let Some(v) = &c.validity {
+        writeln!(
+            f,
+            "  start: ||e_v^11(0)|| = {:.4} (E11 {}), ||e_v^21(0)|| = {:.4} (E21 {}): {}; x0 {} the region",
+            v.e0_v11,
+            d.observer_data.k.ev11,
+            v.e0_v21,
+            d.observer_data.k.ev21,
+            if v.start_in_e { "within E" } else { "OUTSIDE E" },
+            if v.x0_in_region { "inside" } else { "OUTSIDE" }
+        )?;
+        writeln!(
+            f,
+            "  region of attraction: V <= {:.4e} (limited by {}); x semi-axes {:?}",
+            v.level, v.level_limited_by, v.semi_axes
+        )?;
+        if v.h_max_computed {
+            let show = |h: Option<f64>| {
+                h.map_or("1 s (the whole scan)".to_string(), |h| format!("{h:.4e} s"))
+            };
+            writeln!(
+                f,
+                "  sampled loop stable at every vertex for h < {} (Gauss-Seidel), {} (Jacobi)",
+                show(v.h_max),
+                show(v.h_max_jacobi)
+            )?;
+        }
+    }
+    Ok(())
 }

@@ -19,8 +19,9 @@ Rules (each test names the file and line of every violation):
   comments or strings (intra-doc links);
 - every crate root has `#![forbid(unsafe_code)]`, except `fmi2` (the FFI layer, which has
   `#![deny(unsafe_op_in_unsafe_fn)]` instead) and the crates that call C through raw pointers for
-  testing or measuring: `fmi2/testkit`, `bench`, `fuzz`. The FMU cdylib crates are not exempt:
-  `export_fmi2!` expands to `unsafe` code of another crate's macro, which the lint does not flag;
+  testing or measuring: `fmi2/testkit`, `bench`, `fuzz`, and `design/blas-threads`, which holds
+  the design's one C call (OpenBLAS's thread setter, no pointers). The FMU cdylib crates are not
+  exempt: `export_fmi2!` expands to `unsafe` code of another crate's macro, which the lint does not flag;
 - no reference to NOTES.md (a file outside the repository; docs/readings.md replaced it) in any
   tracked file but this one.
 """
@@ -37,8 +38,10 @@ THIS = Path(__file__).resolve().relative_to(ROOT).as_posix()
 
 MAX_FILE_LINES = 500
 MAX_FN_LINES = 100
-# Crates that may use `unsafe` besides fmi2: they drive C functions through raw pointers.
-UNSAFE_ALLOWED = {"fmi2/testkit", "bench", "fuzz"}
+# Crates that may use `unsafe` besides fmi2: they drive C functions through raw pointers, or
+# (design/blas-threads) hold the design's one C call, OpenBLAS's thread setter, so that
+# ts-design forbids unsafe code.
+UNSAFE_ALLOWED = {"fmi2/testkit", "bench", "fuzz", "design/blas-threads"}
 NOT_PRODUCTION = {"fmi2/testkit", "bench", "fuzz"}
 
 
@@ -503,7 +506,6 @@ def test_no_module_cycle_in_any_crate():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="still open (issue 11): design has deny(unsafe_code), not forbid: design/src/blas.rs sets the OpenBLAS thread count")
 def test_only_fmi2_may_be_unsafe():
     bad = []
     for crate, root_file, kind in crate_roots():

@@ -13,8 +13,8 @@
 //! [`DesignOptions::max_memory_gb`] is refused with one line giving the size and the estimate.
 
 #![warn(missing_docs)]
-// One exception, in blas.rs: OpenBLAS's thread setter (a C function without pointers).
-#![deny(unsafe_code)]
+// OpenBLAS's thread setter, the one C call, is in the blas-threads crate.
+#![forbid(unsafe_code)]
 // `!(x > 0.0)` is meant: it also refuses NaN. Indices name matrix entries of the LMIs.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 

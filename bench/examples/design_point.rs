@@ -1,10 +1,12 @@
 //! One design of a synthetic model, with its profile:
-//! `design_point NX NY S [SEED] [const|sin] [--conic FILE] [--json] [--max-memory GB]`.
+//! `design_point NX NY S [SEED] [const|sin] [--conic FILE] [--json] [--max-memory GB]
+//! [--margin auto|always|never]` (`DesignOptions::margin`: the max-margin re-solve).
 //! `--conic FILE` writes the controller SDP (55)-(58) exactly as clarabel gets it
 //! (bench/python/conic_solve.py solves the same file); `--json` prints one JSON line (used by
 //! bench/python/scale_bench.py), else a readable profile.
 use serde_json::json;
-use ts_design::controller::{self, ControllerProblem, Mode};
+use ts_design::controller::{self, Mode};
+use ts_design::MarginSolve;
 use ts_model::synthetic::{model, Memberships};
 
 /// Peak resident set of this process (kB), from /proc (Linux).
@@ -28,6 +30,12 @@ fn main() {
     let conic = flag("--conic", true);
     let as_json = flag("--json", false).is_some();
     let max_memory = flag("--max-memory", true);
+    let margin = match flag("--margin", true).as_deref() {
+        None | Some("auto") => MarginSolve::Auto,
+        Some("always") => MarginSolve::Always,
+        Some("never") => MarginSolve::Never,
+        Some(o) => panic!("--margin {o}: auto, always or never"),
+    };
     let num = |k: usize, d: usize| args.get(k).map_or(d, |s| s.parse().expect("a number"));
     let (nx, ny, s, seed) = (num(0, 4), num(1, 1), num(2, 2), num(3, 1) as u64);
     let kind = match args.get(4).map(String::as_str) {
@@ -35,7 +43,10 @@ fn main() {
         _ => Memberships::Sinusoidal,
     };
     let m = model(nx, ny, s, seed, kind);
-    let mut opts = ts_design::DesignOptions::default();
+    let mut opts = ts_design::DesignOptions {
+        margin,
+        ..Default::default()
+    };
     if let Some(gb) = max_memory {
         opts.max_memory_gb = gb.parse().expect("GB");
     }
@@ -72,15 +83,8 @@ fn main() {
             .map(|st| json!([st.name, st.seconds]))
             .collect();
         if let Some(path) = &conic {
-            let p = ControllerProblem {
-                rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
-                t: d.transform.t.clone(),
-                w: d.transform.w.clone(),
-                lambda: d.lambda,
-                k8: d.bounds.used.k8,
-                delta: opts.delta,
-                block22: opts.block22,
-            };
+            let p =
+                ts_design::controller_problem(&m, &d.transform, d.lambda, d.bounds.used.k8, &opts);
             let b = controller::build(&p, &Mode::Synthesize(m.design.objective));
             std::fs::write(path, b.sdp.conic_json().to_string()).expect("writing the conic file");
         }
@@ -90,6 +94,8 @@ fn main() {
         println!(
             "{}",
             json!({"nx": nx, "ny": ny, "s": s, "seed": seed, "design_s": secs,
+                "margin": format!("{margin:?}"), "margin_verified": matches!(&d, Ok(d) if d.margin_verified),
+                "margin_value": d.as_ref().ok().and_then(|d| d.certificate.margin),
                 "passed": matches!(&d, Ok(d) if d.passed()), "verdict": verdict,
                 "sdps": sdps, "stages": stages, "max_rss_kb": rss})
         );

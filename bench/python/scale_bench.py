@@ -3,13 +3,15 @@
 
 For each point (n_x, s) of the grid, in one run:
   tsfmu      target/release/examples/design_point NX 1 S 1 sin --json --conic P.json: the whole
-             certified design in-process (bounds, (47), (55)-(58), margin verification, h_max,
-             re-check), its controller SDP written to P.json exactly as clarabel got it;
+             certified design in-process (bounds, (47), (55)-(58), the max-margin re-solve when
+             --margin asks for it (DesignOptions::margin; auto: controller SDPs of <= 1000 rows),
+             h_max, re-check), its controller SDP written to P.json exactly as clarabel got it;
   clarabel, cvxpy-clarabel, cvxpy-scs   bench/python/conic_solve.py on P.json: the identical
              LMI set, each in its own process (time, iterations, status, re-check, max RSS).
 Each peer has a time limit (--timeout, default 120 s); a peer over it is reported as "timeout".
 Prints a markdown table and writes target/bench/scale.json.
 Usage: scale_bench.py [--nx 2,4,8,12,16,20] [--s 2,4,8,16,32,64] [--timeout 120] [--smoke]
+                      [--margin auto|always|never]
   (the grid is the n_x series at s = 2 and the s series at n_x = 2)
 """
 
@@ -38,10 +40,10 @@ def run(cmd, timeout):
     return json.loads(p.stdout.strip().splitlines()[-1]), wall, None
 
 
-def point(nx, s, timeout, out):
+def point(nx, s, timeout, out, margin="auto"):
     conic = out / f"conic_nx{nx}_s{s}.json"
     exe = str(ROOT / "target/release/examples/design_point")
-    r, wall, err = run([exe, str(nx), "1", str(s), "1", "sin", "--json", "--conic", str(conic)], timeout)
+    r, wall, err = run([exe, str(nx), "1", str(s), "1", "sin", "--json", "--conic", str(conic), "--margin", margin], timeout)
     row = {"nx": nx, "s": s, "tsfmu": r, "tsfmu_wall_s": wall, "tsfmu_error": err, "peers": {}}
     if r is None or not conic.exists():
         return row
@@ -56,16 +58,21 @@ def fmt_t(x):
     return "-" if x is None else (f"{x:.3g}" if x < 100 else f"{x:.0f}")
 
 
+def margin_cell(t):
+    m = t.get("margin_value")
+    return "-" if m is None else f"{m:.2e} ({'max-margin' if t.get('margin_verified') else 'own'})"
+
+
 def table(rows):
     head = (
-        "| n_x | s | tsfmu design [s] | its controller SDP: rows, PSD cones, it, solve [s] | certified | RSS [MB] "
+        "| n_x | s | tsfmu design [s] | its controller SDP: rows, PSD cones, it, solve [s] | certified | margin (re-solved?) | RSS [MB] "
         "| clarabel (py) solve [s], it | cvxpy+Clarabel solve / total [s], it, re-check | cvxpy+SCS solve / total [s], it, re-check | RSS py [MB] |"
     )
-    lines = [head, "|" + " --- |" * 10]
+    lines = [head, "|" + " --- |" * 11]
     for r in rows:
         t = r["tsfmu"]
         if t is None:
-            lines.append(f"| {r['nx']} | {r['s']} | {r['tsfmu_error']} | | | | | | | |")
+            lines.append(f"| {r['nx']} | {r['s']} | {r['tsfmu_error']} | | | | | | | | |")
             continue
         c = t["sdps"][0]
         cones = c["size"]["psd"]
@@ -87,7 +94,7 @@ def table(rows):
                 cells.append(f"{fmt_t(pr['solve_s'])} / {fmt_t(pr['total_s'])}, {pr['iterations']}, {ok} ({pr['status']})")
         lines.append(
             f"| {r['nx']} | {r['s']} | {fmt_t(t['design_s'])} | {ctrl} | {'yes' if t['passed'] else 'no'} "
-            f"| {t['max_rss_kb'] / 1024:.0f} | {' | '.join(cells)} | {', '.join(f'{x:.0f}' for x in rss)} |"
+            f"| {margin_cell(t)} | {t['max_rss_kb'] / 1024:.0f} | {' | '.join(cells)} | {', '.join(f'{x:.0f}' for x in rss)} |"
         )
     return "\n".join(lines)
 
@@ -98,6 +105,8 @@ def main():
     ap.add_argument("--s", default="2,4,8,16,32,64")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--smoke", action="store_true", help="n_x = 2, 4 and s = 2, 4 only")
+    ap.add_argument("--margin", default="auto", choices=["auto", "always", "never"],
+                    help="design_point --margin: the max-margin re-solve of the certificate")
     a = ap.parse_args()
     nxs = [2, 4] if a.smoke else [int(v) for v in a.nx.split(",")]
     ss = [2, 4] if a.smoke else [int(v) for v in a.s.split(",")]
@@ -106,7 +115,7 @@ def main():
     grid = [(nx, 2) for nx in nxs] + [(2, s) for s in ss if s != 2]
     rows = []
     for nx, s in grid:
-        r = point(nx, s, a.timeout, out)
+        r = point(nx, s, a.timeout, out, a.margin)
         rows.append(r)
         t = r["tsfmu"]
         print(f"n_x {nx} s {s}: tsfmu {fmt_t(t['design_s']) if t else r['tsfmu_error']}", file=sys.stderr)

@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use ts_design::controller::{self, ControllerProblem, Mode};
+use ts_design::controller::{self, Mode};
 use ts_design::{design, observer, BoundsChoice, DesignOptions};
 use ts_model::model::Objective;
 use ts_model::synthetic::random_model;
@@ -22,15 +22,8 @@ fn paper(c: &mut Criterion) {
     // The LMIs alone: (47) and (55)-(58) min-gain as the design builds them, each built, solved
     // and re-checked.
     let d = design(&m, &opts).unwrap();
-    let problem = ControllerProblem {
-        rules: m.rules.iter().map(|r| (r.a.clone(), r.b.clone())).collect(),
-        t: d.transform.t.clone(),
-        w: d.transform.w.clone(),
-        lambda: d.lambda,
-        k8: d.bounds.used.k8,
-        delta: opts.delta,
-        block22: opts.block22,
-    };
+    let problem =
+        ts_design::controller_problem(&m, &d.transform, d.lambda, d.bounds.used.k8, &opts);
     g.bench_function("lmis (47) + (55)-(58) min-gain", |b| {
         b.iter(|| {
             let o = observer::solve(&d.observer_data);

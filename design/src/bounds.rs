@@ -11,10 +11,10 @@
 
 use crate::error::DesignError;
 use crate::linalg::norm2;
+use crate::sampling::{Grid, Sampler};
 use crate::transform::{DominantModel, Transform};
 use nalgebra::DMatrix;
 use serde::Serialize;
-use ts_model::expr::Expr;
 use ts_model::model::Bounds;
 use ts_model::TsModel;
 
@@ -91,73 +91,61 @@ pub struct Computed {
     pub notes: Vec<String>,
 }
 
-/// Values for an expression's variables, looked up by name (robust to the parser's order).
-struct Binder {
-    names: Vec<String>,
-}
-
-impl Binder {
-    fn index(&self, e: &Expr, what: &str) -> Result<Vec<usize>, DesignError> {
-        e.variables()
-            .iter()
-            .map(|v| {
-                self.names.iter().position(|n| n == v).ok_or_else(|| {
-                    DesignError::Bounds(format!(
-                        "{what} \"{}\" uses variable \"{v}\" that is none of {:?}",
-                        e.source(),
-                        self.names
-                    ))
-                })
-            })
-            .collect()
-    }
-}
-
-fn eval(e: &Expr, idx: &[usize], env: &[f64], buf: &mut Vec<f64>) -> f64 {
-    buf.clear();
-    buf.extend(idx.iter().map(|&k| env[k]));
-    e.eval(buf)
-}
-
-/// Grid of a box: `points` per axis (>= 2 includes both ends), capped so the total stays near `cap`.
-fn grid(ranges: &[[f64; 2]], points: usize, cap: usize) -> Vec<Vec<f64>> {
-    let d = ranges.len();
-    if d == 0 {
-        return vec![vec![]];
-    }
-    let per = ((cap as f64).powf(1.0 / d as f64).floor() as usize).clamp(2, points.max(2));
-    let axis: Vec<Vec<f64>> = ranges
-        .iter()
-        .map(|[lo, hi]| {
-            (0..per)
-                .map(|k| lo + (hi - lo) * k as f64 / (per - 1) as f64)
-                .collect()
-        })
-        .collect();
-    let total = per.pow(d as u32);
-    (0..total)
-        .map(|mut k| {
-            (0..d)
-                .map(|j| {
-                    let v = axis[j][k % per];
-                    k /= per;
-                    v
-                })
-                .collect()
-        })
-        .collect()
-}
-
 const GRID_CAP: usize = 200_000;
 
-/// Sample the region and compute the constants.
+/// The constants: proved ones (vertices, then [`upper_bounds`]) and the sampled maxima.
 pub fn compute(
     model: &TsModel,
     tr: &Transform,
     dom: &DominantModel,
 ) -> Result<Computed, DesignError> {
     let mut out = Computed::default();
-    // The proved bounds: vertices of the simplex of memberships.
+    vertex_bounds(model, tr, dom, &mut out);
+    if model.plant.is_none() {
+        no_plant_bounds(model, &mut out);
+    }
+    let Some(region) = &model.region else {
+        out.notes.push(
+            "the model has no [region]: y_max is unbounded and the plant's constants cannot be computed"
+                .into(),
+        );
+        return Ok(out);
+    };
+    let (nx, nu) = (model.nx(), model.nu());
+    if region.x.len() != nx || (!region.u.is_empty() && region.u.len() != nu) {
+        return Err(DesignError::Bounds(format!(
+            "region has {} state and {} input ranges, the model {nx} states and {nu} inputs",
+            region.x.len(),
+            region.u.len()
+        )));
+    }
+    let mut sampler = Sampler::new(model)?;
+    // k2..k5 over x only. (A diagnostic only: skipped where even 2 points per axis exceed the cap.)
+    if 2f64.powi(nx as i32) <= GRID_CAP as f64 {
+        let grid = Grid::new(&region.x, region.points, GRID_CAP);
+        let k25 = sampler.k25(tr, dom, &grid)?;
+        out.samples_x = grid.total;
+        for (k, v) in k25.iter().enumerate() {
+            out.sampled[1 + k] = Some(*v);
+        }
+    }
+    out.y_max = Some(y_max(&model.c, &region.x));
+    let Some(plant) = &model.plant else {
+        return Ok(out);
+    };
+    let (samples, [k1, k6, k7, k8]) = sampler.plant(tr, plant, region, GRID_CAP)?;
+    out.samples_xu = samples;
+    out.sampled[0] = Some(k1);
+    out.sampled[5] = Some(k6);
+    out.sampled[6] = Some(k7);
+    out.sampled[7] = Some(k8);
+    upper_bounds(model, tr, &mut out)?;
+    Ok(out)
+}
+
+/// k2..k5: the memberships are a convex combination, so each block's norm is at most its
+/// largest value at a vertex (a rule).
+fn vertex_bounds(model: &TsModel, tr: &Transform, dom: &DominantModel, out: &mut Computed) {
     let mut kv = [0.0f64; 4];
     for r in &model.rules {
         let d = tr.blocks(&(&r.a - &dom.a));
@@ -169,209 +157,23 @@ pub fn compute(
         out.k[1 + k] = Some(*v);
         out.method[1 + k] = format!("vertices: max over the {} rules", model.s());
     }
-    if model.plant.is_none() {
-        // The TS model is the plant: psi (3) = 0; xi is unknown, so k1 is the Theorem's
-        // hypothesis and ||psi + R xi|| = ||R xi|| <= ||R|| k1 ||C|| ||x|| gives k8.
-        out.notes.push(
-            "the model has no [plant]: the TS model is the plant (psi = 0, k6 = k7 = 0); k1 is the \
-             stated hypothesis on xi and k8 = ||R|| ||C|| k1"
-                .into(),
-        );
-        out.hypothesis_k1 = true;
-        for k in [5, 6] {
-            out.k[k] = Some(0.0);
-            out.method[k] = "no [plant]: psi = 0".into();
-        }
-        out.k[7] = Some(norm2(&model.r) * norm2(&model.c) * model.bounds.k1);
-        out.method[7] = "no [plant]: ||R|| ||C|| k1 (stated k1)".into();
-    }
-    let Some(region) = &model.region else {
-        out.notes.push(
-            "the model has no [region]: y_max is unbounded and the plant's constants cannot be computed"
-                .into(),
-        );
-        return Ok(out);
-    };
-    let (nx, nu, ny) = (model.nx(), model.nu(), model.ny());
-    if region.x.len() != nx || (!region.u.is_empty() && region.u.len() != nu) {
-        return Err(DesignError::Bounds(format!(
-            "region has {} state and {} input ranges, the model {nx} states and {nu} inputs",
-            region.x.len(),
-            region.u.len()
-        )));
-    }
-    let params: Vec<(String, f64)> = model
-        .plant
-        .as_ref()
-        .map(|p| p.parameters.clone())
-        .unwrap_or_default();
-    // env layout: x, u, y, z, parameters.
-    let mut names: Vec<String> = Vec::new();
-    names.extend(model.state_names.iter().cloned());
-    names.extend(model.input_names.iter().cloned());
-    names.extend(model.output_names.iter().cloned());
-    names.extend(model.premise_names.iter().cloned());
-    names.extend(params.iter().map(|p| p.0.clone()));
-    let binder = Binder { names };
-    let nz = model.premise_names.len();
-    let (ox, ou, oy, oz, op) = (0, nx, nx + nu, nx + nu + ny, nx + nu + ny + nz);
-    let mut env = vec![0.0; op + params.len()];
-    for (k, p) in params.iter().enumerate() {
-        env[op + k] = p.1;
-    }
-    let premise_idx: Vec<Vec<usize>> = model
-        .premise
-        .iter()
-        .map(|e| binder.index(e, "premise"))
-        .collect::<Result<_, _>>()?;
-    let member_idx: Vec<Vec<usize>> = model
-        .rules
-        .iter()
-        .map(|r| binder.index(&r.membership, "membership"))
-        .collect::<Result<_, _>>()?;
-    let mut buf = Vec::new();
-    // Fills y, z and returns h(z) for the state currently in env.
-    let memberships = |env: &mut Vec<f64>, buf: &mut Vec<f64>| -> Vec<f64> {
-        for r in 0..ny {
-            env[oy + r] = (0..nx).map(|c| model.c[(r, c)] * env[ox + c]).sum();
-        }
-        for (k, e) in model.premise.iter().enumerate() {
-            env[oz + k] = eval(e, &premise_idx[k], env, buf);
-        }
-        let m: Vec<f64> = model
-            .rules
-            .iter()
-            .zip(&member_idx)
-            .map(|(r, idx)| eval(&r.membership, idx, env, buf).clamp(0.0, 1.0))
-            .collect();
-        // Clamped and renormalised, as at run time (docs/certificate.md, section 0).
-        let sum: f64 = m.iter().sum();
-        if sum > 0.0 {
-            m.iter().map(|v| v / sum).collect()
-        } else {
-            vec![1.0 / m.len() as f64; m.len()]
-        }
-    };
-    let az = |h: &[f64]| {
-        h.iter()
-            .zip(&model.rules)
-            .fold(DMatrix::zeros(nx, nx), |acc, (hi, r)| acc + &r.a * *hi)
-    };
-    let bz = |h: &[f64]| {
-        h.iter()
-            .zip(&model.rules)
-            .fold(DMatrix::zeros(nx, nu), |acc, (hi, r)| acc + &r.b * *hi)
-    };
+}
 
-    // k2..k5 over x only: the mismatch depends on z = z(Cx).
-    // (A diagnostic only: skipped where even 2 points per axis exceed the cap.)
-    let xs = if 2f64.powi(nx as i32) <= GRID_CAP as f64 {
-        grid(&region.x, region.points, GRID_CAP)
-    } else {
-        Vec::new()
-    };
-    out.samples_x = xs.len();
-    let mut k25 = [0.0f64; 4];
-    for x in &xs {
-        env[ox..ox + nx].copy_from_slice(x);
-        let h = memberships(&mut env, &mut buf);
-        let d = tr.blocks(&(az(&h) - &dom.a));
-        for (k, blk) in [&d.a11, &d.a12, &d.a21, &d.a22].iter().enumerate() {
-            let v = norm2(blk);
-            if !v.is_finite() {
-                return Err(DesignError::Bounds(format!(
-                    "memberships are not finite at x = {x:?}: h = {h:?}"
-                )));
-            }
-            k25[k] = k25[k].max(v);
-        }
+/// The TS model is the plant: psi (3) = 0; xi is unknown, so k1 is the Theorem's hypothesis
+/// and ||psi + R xi|| = ||R xi|| <= ||R|| k1 ||C|| ||x|| gives k8.
+fn no_plant_bounds(model: &TsModel, out: &mut Computed) {
+    out.notes.push(
+        "the model has no [plant]: the TS model is the plant (psi = 0, k6 = k7 = 0); k1 is the \
+         stated hypothesis on xi and k8 = ||R|| ||C|| k1"
+            .into(),
+    );
+    out.hypothesis_k1 = true;
+    for k in [5, 6] {
+        out.k[k] = Some(0.0);
+        out.method[k] = "no [plant]: psi = 0".into();
     }
-    if !xs.is_empty() {
-        for (k, v) in k25.iter().enumerate() {
-            out.sampled[1 + k] = Some(*v);
-        }
-    }
-    out.y_max = Some(y_max(&model.c, &region.x));
-
-    let Some(plant) = &model.plant else {
-        return Ok(out);
-    };
-    let f_idx: Vec<Vec<usize>> = plant
-        .f
-        .iter()
-        .map(|e| binder.index(e, "plant f"))
-        .collect::<Result<_, _>>()?;
-    let xi_idx: Vec<Vec<usize>> = plant
-        .xi
-        .iter()
-        .map(|e| binder.index(e, "plant xi"))
-        .collect::<Result<_, _>>()?;
-    if plant.f.len() != nx || plant.xi.len() != model.r.ncols() {
-        return Err(DesignError::Bounds(format!(
-            "plant has {} f and {} xi expressions; the model needs {nx} and {} (columns of R)",
-            plant.f.len(),
-            plant.xi.len(),
-            model.r.ncols()
-        )));
-    }
-    let mut ranges = region.x.clone();
-    if region.u.is_empty() {
-        ranges.extend(std::iter::repeat_n([0.0, 0.0], nu));
-    } else {
-        ranges.extend(region.u.iter().copied());
-    }
-    let xus = grid(&ranges, region.points, GRID_CAP);
-    out.samples_xu = xus.len();
-    let (mut k1, mut k6, mut k7, mut k8) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let tiny = 1e-9;
-    for xu in &xus {
-        env[ox..ox + nx].copy_from_slice(&xu[..nx]);
-        env[ou..ou + nu].copy_from_slice(&xu[nx..]);
-        let h = memberships(&mut env, &mut buf);
-        let x = DMatrix::from_column_slice(nx, 1, &xu[..nx]);
-        let u = DMatrix::from_column_slice(nu, 1, &xu[nx..]);
-        let f = DMatrix::from_iterator(
-            nx,
-            1,
-            plant
-                .f
-                .iter()
-                .zip(&f_idx)
-                .map(|(e, i)| eval(e, i, &env, &mut buf)),
-        );
-        let xi = DMatrix::from_iterator(
-            plant.xi.len(),
-            1,
-            plant
-                .xi
-                .iter()
-                .zip(&xi_idx)
-                .map(|(e, i)| eval(e, i, &env, &mut buf)),
-        );
-        // psi of (3).
-        let psi = f - az(&h) * &x - bz(&h) * &u;
-        if !psi.iter().chain(xi.iter()).all(|v| v.is_finite()) {
-            return Err(DesignError::Bounds(format!(
-                "plant f or xi is not finite at (x, u) = {xu:?}"
-            )));
-        }
-        let (p11, p21) = tr.split(&psi);
-        k6 = k6.max(p11.norm());
-        k7 = k7.max(p21.norm());
-        let y = &model.c * &x;
-        if y.norm() > tiny {
-            k1 = k1.max(xi.norm() / y.norm());
-        }
-        if x.norm() > tiny {
-            k8 = k8.max((&psi + &model.r * &xi).norm() / x.norm());
-        }
-    }
-    out.sampled[0] = Some(k1);
-    out.sampled[5] = Some(k6);
-    out.sampled[6] = Some(k7);
-    out.sampled[7] = Some(k8);
-    upper_bounds(model, tr, &mut out)?;
-    Ok(out)
+    out.k[7] = Some(norm2(&model.r) * norm2(&model.c) * model.bounds.k1);
+    out.method[7] = "no [plant]: ||R|| ||C|| k1 (stated k1)".into();
 }
 
 /// `max ||C x||` over the box: a convex function's maximum is at a vertex (enumerated up to

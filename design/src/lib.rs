@@ -31,6 +31,7 @@ mod conic;
 #[allow(missing_docs)] // fields and helpers documented by their module's text; to do
 pub mod controller;
 pub mod error;
+mod failures;
 pub(crate) mod interval;
 pub mod linalg;
 #[allow(missing_docs)] // fields and helpers documented by their module's text; to do
@@ -42,6 +43,7 @@ pub mod recheck;
 mod report;
 pub mod rigorous;
 pub mod sampled;
+mod sampling;
 pub mod size;
 pub mod symbolic;
 #[allow(missing_docs)] // fields and helpers documented by their module's text; to do
@@ -51,7 +53,7 @@ pub use bounds::{BoundsChoice, BoundsReport};
 pub use controller::{Block22, ControllerResult};
 pub use error::DesignError;
 pub use observer::{ObserverGains, ObserverResult, Reading};
-pub use pipeline::design;
+pub use pipeline::{controller_problem, design};
 pub use transform::{DominantModel, Transform};
 
 use nalgebra::DMatrix;
@@ -80,7 +82,30 @@ pub struct DesignOptions {
     /// Refuse a model whose SDP is estimated to need more memory than this (GB), before
     /// building it ([`size::estimate`]). Default [`size::DEFAULT_MAX_MEMORY_GB`].
     pub max_memory_gb: f64,
+    /// Whether the certificate's H, mu come from a max-margin re-solve of (55)-(58) for the
+    /// exported K ([`MarginSolve`]); default [`MarginSolve::Auto`].
+    pub margin: MarginSolve,
 }
+
+/// Which H, mu the certificate (and the margin the report states) is built from. Either way
+/// the certificate is re-checked with nalgebra from (K, H, mu) exactly as exported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MarginSolve {
+    /// [`MarginSolve::Always`] when the controller SDP has at most
+    /// [`MARGIN_RESOLVE_MAX_ROWS`] rows (the examples, n_x <= 6 at s = 2, s <= 4 at n_x = 2),
+    /// else [`MarginSolve::Never`]: the re-solve is as large as the design's SDP.
+    #[default]
+    Auto,
+    /// A second SDP: H <= max(||H||, 1) I, mu with the largest margin d (every (55) <= -d I)
+    /// for the exported K; the certificate's margin is that solution's re-checked margin.
+    Always,
+    /// No second SDP: the design's own H, mu; its re-checked margin (about delta for min-gain,
+    /// whose optimum sits on the boundary) is what the report states.
+    Never,
+}
+
+/// Rows of the controller SDP up to which [`MarginSolve::Auto`] re-solves for the margin.
+pub const MARGIN_RESOLVE_MAX_ROWS: usize = 1000;
 
 impl Default for DesignOptions {
     fn default() -> Self {
@@ -94,6 +119,7 @@ impl Default for DesignOptions {
             block22: Block22::Sound,
             reading: Reading::Sound,
             max_memory_gb: size::DEFAULT_MAX_MEMORY_GB,
+            margin: MarginSolve::Auto,
         }
     }
 }
@@ -127,7 +153,8 @@ pub struct Design {
     pub observer_data: observer::ObserverData,
     /// The certificate of the exported gains (docs/certificate.md).
     pub certificate: certificate::Certificate,
-    /// The certificate's H, mu come from a max-margin verification of the exported K.
+    /// The certificate's H, mu come from a max-margin verification of the exported K
+    /// ([`DesignOptions::margin`]); false: from the design's own solution.
     pub margin_verified: bool,
     /// That max-margin verification (None when it failed or was not run).
     pub margin_verification: Option<ControllerResult>,

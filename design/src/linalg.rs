@@ -1,9 +1,17 @@
 //! Dense helpers on nalgebra: norms, eigenvalue extremes, null spaces, Lyapunov equations.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::{DMatrix, DMatrixView, SymmetricEigen};
 
 /// Spectral norm (largest singular value); 0 for an empty matrix.
 pub fn norm2(m: &DMatrix<f64>) -> f64 {
+    if m.is_empty() {
+        return 0.0;
+    }
+    m.singular_values().max()
+}
+
+/// [`norm2`] of a view, without copying it first.
+pub fn norm2_view(m: DMatrixView<f64>) -> f64 {
     if m.is_empty() {
         return 0.0;
     }

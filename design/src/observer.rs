@@ -244,14 +244,19 @@ fn stage(name: &str) -> Option<usize> {
     }
 }
 
-/// Build and solve (47); re-check the certificate with nalgebra.
-pub fn solve(d: &ObserverData) -> ObserverResult {
+/// The unknowns of (47) in the builder.
+struct Unknowns {
+    p11: Affine,
+    p21: Affine,
+    qt: Affine,
+    q21: Affine,
+}
+
+/// Build (47) with its normalisation and objective.
+fn build(d: &ObserverData, alpha_t: &AlphaTerms) -> (Sdp, Unknowns) {
     let n1 = d.a11.nrows();
     let ny = d.a_s.nrows();
     let (k, lambda, delta) = (&d.k, d.lambda, d.delta);
-    let alpha_t = AlphaTerms::new(d);
-    let necessary = necessary_conditions(d, &alpha_t);
-
     let mut sdp = Sdp::new();
     let p11 = sdp.symmetric(n1);
     let p21 = sdp.symmetric(ny);
@@ -300,8 +305,7 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
         ],
     ]);
     sdp.psd(C46, m46.sub(&Affine::scaled_identity(n1 + ny, delta)));
-    let rho = alpha_t.max_ratio();
-    match rho {
+    match alpha_t.max_ratio() {
         // p11 <= rho (1 - 1e-6) p with P21 >= p I: ||P11|| / ||P21|| <= rho (1 - 1e-6).
         Some(rho) if rho.is_finite() && n1 > 0 => {
             sdp.psd(CALPHA, p.scale(rho * (1.0 - 1e-6)).sub(&p11s));
@@ -319,14 +323,21 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
         }
     }
     sdp.minimize(&p11.trace().add(&p21.trace()));
-    let sol = sdp.solve();
+    (sdp, Unknowns { p11, p21, qt, q21 })
+}
 
+/// Build and solve (47); re-check the certificate with nalgebra.
+pub fn solve(d: &ObserverData) -> ObserverResult {
+    let alpha_t = AlphaTerms::new(d);
+    let necessary = necessary_conditions(d, &alpha_t);
+    let (sdp, u) = build(d, &alpha_t);
+    let sol = sdp.solve();
     let mut result = ObserverResult {
         reading: d.reading,
-        lambda,
-        delta,
-        k2: k.k2,
-        k6: k.k6,
+        lambda: d.lambda,
+        delta: d.delta,
+        k2: d.k.k2,
+        k6: d.k.k6,
         alpha: alpha_t,
         necessary,
         status: sol.status,
@@ -343,54 +354,61 @@ pub fn solve(d: &ObserverData) -> ObserverResult {
         passed: false,
     };
     if sol.status.has_solution() {
-        let p11v = sol.value(&p11);
+        let p11v = sol.value(&u.p11);
         // The proof needs ||P11|| (the solver's p11 only bounds it).
         let p11_bound = norm2(&p11v);
         let cert = ObserverCertificate {
             p11: p11v,
-            p21: sol.value(&p21),
-            q_tilde: sol.value(&qt),
-            q21: sol.value(&q21),
+            p21: sol.value(&u.p21),
+            q_tilde: sol.value(&u.qt),
+            q21: sol.value(&u.q21),
             p11_bound,
         };
-        result.checks = recheck_certificate(d, &cert);
-        result.ratio = Some(ratio(&cert));
-        result.first_failure = result
-            .checks
-            .iter()
-            .find(|c| !c.passed)
-            .map(|c| c.name.clone());
-        result.passed = result.first_failure.is_none();
-        if d.reading == Reading::Sound && k.k6 > 0.0 {
-            result.ultimate_bound = Some(2.0 * k.k6 * cert.p11_bound / lambda);
-        }
-        result.certificate = Some(cert);
+        accept(d, cert, &mut result);
     } else {
-        // The proof-order prefix that first becomes infeasible names the obstruction.
-        let names = sdp.constraint_names();
-        for (st, c) in PROOF_ORDER.iter().enumerate() {
-            if !names.contains(c) {
-                continue;
-            }
-            let s = sdp.solve_filtered(|n| stage(n).is_none_or(|k| k <= st));
-            if !s.status.has_solution() {
-                result.first_failure = Some(c.to_string());
-                result.diagnosis.push(format!(
-                    "{c} is the first condition in the proof's order that cannot hold together with \
-                     the ones before it ({})",
-                    s.solver_status
-                ));
-                break;
-            }
-        }
-        if result.first_failure.is_none() {
-            result.first_failure = Some(C46.to_string());
-            result
-                .diagnosis
-                .push("every proof-order prefix is feasible alone; the full set is not".into());
-        }
+        diagnose(&sdp, &mut result);
     }
     result
+}
+
+/// The re-check of a solution of (47), in the proof's order.
+fn accept(d: &ObserverData, cert: ObserverCertificate, result: &mut ObserverResult) {
+    result.checks = recheck_certificate(d, &cert);
+    result.ratio = Some(ratio(&cert));
+    result.first_failure = result
+        .checks
+        .iter()
+        .find(|c| !c.passed)
+        .map(|c| c.name.clone());
+    result.passed = result.first_failure.is_none();
+    if d.reading == Reading::Sound && d.k.k6 > 0.0 {
+        result.ultimate_bound = Some(2.0 * d.k.k6 * cert.p11_bound / d.lambda);
+    }
+    result.certificate = Some(cert);
+}
+
+/// The proof-order prefix that first becomes infeasible names the obstruction.
+fn diagnose(sdp: &Sdp, result: &mut ObserverResult) {
+    let names = sdp.constraint_names();
+    for (st, c) in PROOF_ORDER.iter().enumerate() {
+        if !names.contains(c) {
+            continue;
+        }
+        let s = sdp.solve_filtered(|n| stage(n).is_none_or(|k| k <= st));
+        if !s.status.has_solution() {
+            result.first_failure = Some(c.to_string());
+            result.diagnosis.push(format!(
+                "{c} is the first condition in the proof's order that cannot hold together with \
+                 the ones before it ({})",
+                s.solver_status
+            ));
+            return;
+        }
+    }
+    result.first_failure = Some(C46.to_string());
+    result
+        .diagnosis
+        .push("every proof-order prefix is feasible alone; the full set is not".into());
 }
 
 fn ratio(c: &ObserverCertificate) -> f64 {

@@ -3,10 +3,12 @@
 
 use crate::bounds::{self, BoundsChoice, BoundsReport};
 use crate::controller::{self, ControllerProblem, ControllerResult, Mode};
+use crate::failures::{bound_failures, collect_failures, infeasible_reason, observer_failures};
 use crate::linalg::{self, to_rows};
 use crate::observer::{self, ObserverData, ObserverGains, ObserverResult, Reading};
 use crate::transform::{DominantModel, Transform};
-use crate::{certificate, report, sampled, size, Design, DesignError, DesignOptions, Stage};
+use crate::{certificate, report, sampled, size, Design, DesignError, DesignOptions, MarginSolve};
+use crate::{Stage, MARGIN_RESOLVE_MAX_ROWS};
 use nalgebra::DMatrix;
 use std::time::Instant;
 use ts_model::design_file::{digest, ControllerGains, DesignFile, GainSource, FORMAT};
@@ -20,6 +22,54 @@ use ts_model::TsModel;
 /// controller LMIs have no solution. A design whose observer conditions or re-checks fail is
 /// returned with [`Design::passed`] false (the CLI must exit non-zero).
 pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignError> {
+    let mut front = front_end(model, opts)?;
+    let problem = controller_problem(model, &front.tr, front.lambda, front.bounds.used.k8, opts);
+    let objective = opts.objective.unwrap_or(model.design.objective);
+    let ctrl = solve_controller(&problem, objective);
+    front.clock.lap("controller (55)-(58)");
+
+    let lambda = front.lambda;
+    let mut failures = bound_failures(&front.bounds, opts.reading);
+    failures.extend(observer_failures(&front.observer, &front.bounds));
+    if !ctrl.status.has_solution() {
+        let reason = infeasible_reason(&ctrl, opts.delta, front.bounds.used.k8);
+        if failures.is_empty() {
+            return Err(DesignError::ControllerInfeasible { lambda, reason });
+        }
+        // The observer (earlier in the proof) already fails: report it first.
+        failures.push(format!(
+            "controller LMIs (55)-(58) at lambda = {lambda}: {reason}"
+        ));
+    }
+    let verification = verify_published(model, &problem, opts)?;
+    front.clock.lap("published K verified");
+    collect_failures(&ctrl, verification.as_ref(), lambda, &mut failures);
+    Ok(certify(
+        model,
+        opts,
+        &problem,
+        front,
+        ctrl,
+        verification,
+        failures,
+    ))
+}
+
+/// The steps before the controller: sizes, T (10), the dominant model, (32), the bounds, (47).
+struct FrontEnd {
+    clock: Clock,
+    lambda: f64,
+    a_s: DMatrix<f64>,
+    tr: Transform,
+    dom: DominantModel,
+    g: ObserverGains,
+    published_g: ObserverGains,
+    bounds: BoundsReport,
+    observer_data: ObserverData,
+    observer: ObserverResult,
+}
+
+fn front_end(model: &TsModel, opts: &DesignOptions) -> Result<FrontEnd, DesignError> {
     let mut clock = Clock::default();
     let (lambda, a_s) = check_sizes(model, opts)?;
     let tr = Transform::new(&model.c, &model.r)?;
@@ -39,8 +89,29 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
     let observer_data = observer_data(model, &tr, &dom, exported_g, &bounds, lambda, opts)?;
     let observer = observer::solve(&observer_data);
     clock.lap("observer (47)");
+    Ok(FrontEnd {
+        clock,
+        lambda,
+        a_s,
+        tr,
+        dom,
+        g,
+        published_g,
+        bounds,
+        observer_data,
+        observer,
+    })
+}
 
-    let problem = ControllerProblem {
+/// The data of (55)-(58) for `model` with the design's T, lambda and k8.
+pub fn controller_problem(
+    model: &TsModel,
+    tr: &Transform,
+    lambda: f64,
+    k8: f64,
+    opts: &DesignOptions,
+) -> ControllerProblem {
+    ControllerProblem {
         rules: model
             .rules
             .iter()
@@ -49,50 +120,47 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         t: tr.t.clone(),
         w: tr.w.clone(),
         lambda,
-        k8: bounds.used.k8,
+        k8,
         delta: opts.delta,
         block22: opts.block22,
-    };
-    let objective = opts.objective.unwrap_or(model.design.objective);
-    let ctrl = solve_controller(&problem, objective);
-    clock.lap("controller (55)-(58)");
-
-    let mut failures = bound_failures(&bounds, opts.reading);
-    failures.extend(observer_failures(&observer, &bounds));
-    if !ctrl.status.has_solution() {
-        let reason = infeasible_reason(&ctrl, opts.delta, bounds.used.k8);
-        if failures.is_empty() {
-            return Err(DesignError::ControllerInfeasible { lambda, reason });
-        }
-        // The observer (earlier in the proof) already fails: report it first.
-        failures.push(format!(
-            "controller LMIs (55)-(58) at lambda = {lambda}: {reason}"
-        ));
     }
-    let verification = verify_published(model, &problem, opts)?;
-    clock.lap("published K verified");
+}
 
-    let p21 = observer.p21_for_runtime(&observer_data.a_s);
-    let (gains, alternatives) = gain_sets(model, opts, &g, &published_g, &ctrl.k, &p21);
-    collect_failures(&ctrl, verification.as_ref(), lambda, &mut failures);
-
-    let exported_ctrl = if opts.use_published_gains {
-        verification.as_ref().expect("verified above")
+/// The exported gains, the certificate's H, mu (the design's own or the max-margin re-solve's,
+/// [`MarginSolve`]), h_max, the certificate and the report.
+fn certify(
+    model: &TsModel,
+    opts: &DesignOptions,
+    problem: &ControllerProblem,
+    mut f: FrontEnd,
+    mut ctrl: ControllerResult,
+    mut verification: Option<ControllerResult>,
+    failures: Vec<String>,
+) -> Design {
+    let exported_g = if opts.use_published_gains {
+        &f.published_g
     } else {
-        &ctrl
+        &f.g
     };
-    let margin_verification = verify_margin(&problem, exported_ctrl);
-    clock.lap("margin of the exported K");
+    let p21 = f.observer.p21_for_runtime(&f.observer_data.a_s);
+    let (gains, alternatives) = gain_sets(model, opts, &f.g, &f.published_g, &ctrl.k, &p21);
+    let exported_ctrl = if opts.use_published_gains {
+        verification.as_mut().expect("verified above")
+    } else {
+        &mut ctrl
+    };
+    let margin_verification = margin_step(problem, exported_ctrl, opts.margin);
+    f.clock.lap("margin of the exported K");
     let exported_ctrl = margin_verification.as_ref().unwrap_or(exported_ctrl);
-    let h_max = sampling_limits(model, &tr, exported_g, exported_ctrl);
-    clock.lap("h_max of the sampled loop");
+    let h_max = sampling_limits(model, &f.tr, exported_g, exported_ctrl);
+    f.clock.lap("h_max of the sampled loop");
     let certificate = certificate::Certificate::new(
         model,
-        &tr,
-        &observer_data,
-        &observer,
+        &f.tr,
+        &f.observer_data,
+        &f.observer,
         exported_ctrl,
-        &bounds,
+        &f.bounds,
         &failures,
         h_max,
     );
@@ -107,16 +175,16 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
             report: serde_json::Value::Null,
         },
         model_name: model.name.clone(),
-        lambda,
-        transform: tr,
-        dominant: dom,
-        a_s,
-        gains32: g,
-        bounds,
-        observer,
+        lambda: f.lambda,
+        transform: f.tr,
+        dominant: f.dom,
+        a_s: f.a_s,
+        gains32: f.g,
+        bounds: f.bounds,
+        observer: f.observer,
         controller: ctrl,
         verification,
-        observer_data,
+        observer_data: f.observer_data,
         certificate,
         margin_verified,
         margin_verification,
@@ -124,9 +192,9 @@ pub fn design(model: &TsModel, opts: &DesignOptions) -> Result<Design, DesignErr
         profile: Vec::new(),
     };
     d.file.report = report::json(&d);
-    clock.lap("certificate and report");
-    d.profile = clock.stages;
-    Ok(d)
+    f.clock.lap("certificate and report");
+    d.profile = f.clock.stages;
+    d
 }
 
 /// Wall time of each step, for [`Design::profile`].
@@ -235,18 +303,6 @@ fn solve_controller(problem: &ControllerProblem, objective: Objective) -> Contro
     feas
 }
 
-fn infeasible_reason(ctrl: &ControllerResult, delta: f64, k8: f64) -> String {
-    let mut reason = format!(
-        "solver status {} ({:?}) with margin delta = {delta:e}, k8 = {k8}",
-        ctrl.solver_status, ctrl.status
-    );
-    for n in &ctrl.notes {
-        reason.push_str("; ");
-        reason.push_str(n);
-    }
-    reason
-}
-
 /// The published K_l verified at lambda, when asked for (or exported).
 fn verify_published(
     model: &TsModel,
@@ -329,42 +385,32 @@ fn gain_sets(
     }
 }
 
-/// The controller's failed re-checks and the published K's verdict.
-fn collect_failures(
-    ctrl: &ControllerResult,
-    verification: Option<&ControllerResult>,
-    lambda: f64,
-    failures: &mut Vec<String>,
-) {
-    if ctrl.status.has_solution() && !ctrl.passed {
-        failures.extend(ctrl.checks.iter().filter(|c| !c.passed).map(|c| {
-            format!(
-                "controller re-check {}: {} fails, value {:e}",
-                c.name, c.requirement, c.value
-            )
-        }));
-        if ctrl.checks.is_empty() {
-            failures.push("controller re-check failed".into());
-        }
-    }
-    if let Some(v) = verification.filter(|v| !v.passed) {
-        let bad: Vec<String> = v
-            .checks
-            .iter()
-            .filter(|c| !c.passed)
-            .map(|c| format!("{} = {:e}", c.name, c.value))
-            .collect();
-        failures.push(format!(
-            "published K not certified at lambda = {lambda} ({}){}{}",
-            v.solver_status,
-            if bad.is_empty() { "" } else { ": " },
-            bad.join(", ")
+/// The certificate's H, mu: the largest margin for the exported K (an objective's own
+/// normalisation, e.g. min-gain's, leaves a margin of about delta), when `choice` asks for the
+/// re-solve. None: the certificate uses the design's own H, mu, and a note on `exported` says so.
+fn margin_step(
+    problem: &ControllerProblem,
+    exported: &mut ControllerResult,
+    choice: MarginSolve,
+) -> Option<ControllerResult> {
+    exported.h.as_ref().filter(|_| exported.passed)?;
+    let rows = exported.size.rows();
+    let resolve = match choice {
+        MarginSolve::Auto => rows <= MARGIN_RESOLVE_MAX_ROWS,
+        MarginSolve::Always => true,
+        MarginSolve::Never => false,
+    };
+    if !resolve {
+        exported.notes.push(format!(
+            "margin: no max-margin re-solve ({rows} rows, option {choice:?}); the certificate's \
+             H, mu and margin are this solution's own, re-checked"
         ));
+        return None;
     }
+    verify_margin(problem, exported)
 }
 
-/// The certificate's H, mu: the largest margin for the exported K (an objective's own
-/// normalisation, e.g. min-gain's, leaves a margin of about delta). None: use the design's.
+/// The max-margin verification of the exported K (a second SDP as large as the controller's).
 fn verify_margin(
     problem: &ControllerProblem,
     exported: &ControllerResult,
@@ -439,55 +485,4 @@ fn observer_data(
         delta: opts.delta,
         reading: opts.reading,
     })
-}
-
-/// In the sound reading every bound used must be proved.
-fn bound_failures(b: &BoundsReport, reading: Reading) -> Vec<String> {
-    if reading == Reading::Paper {
-        return Vec::new();
-    }
-    b.rows
-        .iter()
-        .filter(|r| !r.proved)
-        .map(|r| match r.computed {
-            Some(c) => format!(
-                "bound {} = {} ({:?}) is not proved: the proved upper bound is {c} ({})",
-                r.name, r.used, r.origin, r.method
-            ),
-            None => format!(
-                "bound {} = {} ({:?}) is not proved: {}",
-                r.name,
-                r.used,
-                r.origin,
-                if b.notes.is_empty() {
-                    "it could not be computed".to_string()
-                } else {
-                    b.notes.join("; ")
-                }
-            ),
-        })
-        .collect()
-}
-
-fn observer_failures(o: &ObserverResult, b: &BoundsReport) -> Vec<String> {
-    if o.passed {
-        return Vec::new();
-    }
-    let first = o.first_failure.as_deref().unwrap_or("(47)");
-    let why = if o.necessary.is_empty() {
-        o.diagnosis.join("; ")
-    } else {
-        o.necessary.join("; ")
-    };
-    let mut out = vec![format!(
-        "observer condition {first} fails ({}, bounds {:?}): {why}",
-        o.solver_status, b.choice
-    )];
-    out.extend(o.checks.iter().filter(|c| !c.passed).map(|c| {
-        format!(
-            "observer re-check {}: {} = {:e}",
-            c.name, c.requirement, c.value
-        )
-    }));
-    out
 }

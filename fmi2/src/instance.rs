@@ -224,8 +224,15 @@ type Live = BTreeMap<usize, Arc<dyn Any + Send + Sync>>;
 
 /// The live instances of every model in this process, by handle. The one process-wide mutable
 /// value of the layer (no model state is in it): it is what lets every call on a freed, foreign
-/// or never-issued component be refused without reading through the pointer.
-static LIVE: RwLock<Live> = RwLock::new(BTreeMap::new());
+/// or never-issued component be refused without reading through the pointer. Split into shards
+/// by handle, each on its own cache line, so that threads calling their own instances (a sweep:
+/// one plant and one controller per thread) do not contend on one lock word.
+static LIVE: [Shard; SHARDS] = [const { Shard(RwLock::new(BTreeMap::new())) }; SHARDS];
+
+const SHARDS: usize = 16;
+
+#[repr(align(128))]
+struct Shard(RwLock<Live>);
 
 /// Handles are counted up from a base no user-space pointer can have, so a stale or foreign
 /// pointer never equals a live handle (and a freed handle is never issued again).
@@ -235,13 +242,18 @@ const HANDLE_BASE: usize = 0xF5F0_0000_0000_0000;
 const HANDLE_BASE: usize = 0xF000_0000;
 static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(0);
 
-fn live() -> std::sync::RwLockReadGuard<'static, Live> {
-    // A panic never happens while the registry is locked; a poisoned lock is still consistent.
-    LIVE.read().unwrap_or_else(|p| p.into_inner())
+/// The shard of `handle` (handles step by 16, so consecutive instances use different shards).
+fn shard(handle: usize) -> &'static RwLock<Live> {
+    &LIVE[(handle >> 4) % SHARDS].0
 }
 
-fn live_mut() -> std::sync::RwLockWriteGuard<'static, Live> {
-    LIVE.write().unwrap_or_else(|p| p.into_inner())
+fn live(handle: usize) -> std::sync::RwLockReadGuard<'static, Live> {
+    // A panic never happens while the registry is locked; a poisoned lock is still consistent.
+    shard(handle).read().unwrap_or_else(|p| p.into_inner())
+}
+
+fn live_mut(handle: usize) -> std::sync::RwLockWriteGuard<'static, Live> {
+    shard(handle).write().unwrap_or_else(|p| p.into_inner())
 }
 
 impl<M: Model> Instance<M> {
@@ -252,14 +264,14 @@ impl<M: Model> Instance<M> {
             state: Mutex::new(state),
         });
         let handle = HANDLE_BASE + 16 * (1 + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed));
-        live_mut().insert(handle, inst);
+        live_mut(handle).insert(handle, inst);
         handle as sys::fmi2Component
     }
 
     /// The live instance of model `M` behind `c`; None for NULL, a freed or foreign pointer, or
     /// an instance of another model. `c` is only compared, never read through.
     pub fn lookup(c: sys::fmi2Component) -> Option<Arc<Instance<M>>> {
-        let inst = live().get(&(c as usize))?.clone();
+        let inst = live(c as usize).get(&(c as usize))?.clone();
         inst.downcast::<Instance<M>>().ok()
     }
 
@@ -267,7 +279,7 @@ impl<M: Model> Instance<M> {
     /// The instance and its FMU states are freed when the last call still using it returns.
     pub fn free(c: sys::fmi2Component) {
         let removed = {
-            let mut live = live_mut();
+            let mut live = live_mut(c as usize);
             let removed = match live.get(&(c as usize)) {
                 Some(i) if (**i).is::<Instance<M>>() => live.remove(&(c as usize)),
                 _ => None,

@@ -59,6 +59,9 @@ pub struct Values {
     real_slots: Slots,
     integer_slots: Slots,
     boolean_slots: Slots,
+    /// `real_run[s]`: how many Reals from slot s on have consecutive value references in
+    /// consecutive slots (precomputed, so a block access validates in O(1)).
+    real_run: Vec<u32>,
 }
 
 impl Values {
@@ -70,11 +73,19 @@ impl Values {
                 .map(|v| v.value_reference)
                 .collect()
         };
+        let real_vrs = vrs(BaseType::Real);
+        let mut real_run = vec![1u32; real_vrs.len()];
+        for s in (0..real_vrs.len().saturating_sub(1)).rev() {
+            if real_vrs[s].checked_add(1) == Some(real_vrs[s + 1]) {
+                real_run[s] = real_run[s + 1] + 1;
+            }
+        }
         let mut values = Values {
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
-            real_slots: Slots::new(&vrs(BaseType::Real)),
+            real_run,
+            real_slots: Slots::new(&real_vrs),
             integer_slots: Slots::new(&vrs(BaseType::Integer)),
             boolean_slots: Slots::new(&vrs(BaseType::Boolean)),
         };
@@ -138,11 +149,9 @@ impl Values {
     /// consecutive in the table (as a vector or a row-major matrix declared in one loop is).
     fn real_block(&self, first_vr: u32, n: usize) -> std::ops::Range<usize> {
         let s = Self::slot(self.real_slot(first_vr), "Real", first_vr);
-        for k in 1..n {
-            let vr = first_vr + k as u32;
-            if self.real_slot(vr) != Some(s + k) {
-                panic!("model bug: Real value references {first_vr}..{} are not consecutive table entries (at {vr})", first_vr + n as u32);
-            }
+        if n > 1 && (self.real_run[s] as usize) < n {
+            let at = first_vr + self.real_run[s];
+            panic!("model bug: Real value references {first_vr}..{} are not consecutive table entries (at {at})", first_vr + n as u32);
         }
         s..s + n
     }

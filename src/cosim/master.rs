@@ -370,7 +370,10 @@ pub fn run_into<P: Slave, C: Slave>(
     let mut progress = Progress::new(opts.progress, grid.steps());
     for k in 0..grid.steps() {
         let (t, t1) = (grid.t(k), grid.t(k + 1));
-        crate::interrupt::check(&format!("at t = {t}"))?;
+        // The message is formatted only when a signal came (not once per step).
+        if crate::interrupt::requested() {
+            crate::interrupt::check(&format!("at t = {t}"))?;
+        }
         lp.step(opts.coupling, t, t1)?;
         rec.record(lp.plant, lp.ctrl, t1, out)?;
         progress.tick(k + 1);

@@ -22,6 +22,11 @@ pub struct ObserverController {
     x_hat: Vec<f64>,
     u_new: Vec<f64>,
     e_new: Vec<f64>,
+    /// `u_new`, `e_new` are the outputs at exactly these y and x_hat (bit for bit) when `fresh`:
+    /// calculate_values right after do_step then needs no second evaluation of (34).
+    key_y: Vec<f64>,
+    key_x_hat: Vec<f64>,
+    fresh: bool,
     /// The region x_hat is watched in and the design's h_max, each warned about once per
     /// instance (issue 9, 4).
     validity: Validity,
@@ -60,6 +65,9 @@ impl ObserverController {
             x_hat: vec![0.0; l.nx],
             u_new: vec![0.0; l.nu],
             e_new: vec![0.0; l.ny],
+            key_y: vec![0.0; l.ny],
+            key_x_hat: vec![0.0; l.nx],
+            fresh: false,
             validity: Validity::new(
                 model
                     .region
@@ -81,8 +89,22 @@ impl ObserverController {
     }
 
     /// u_new = -K_z(y) x_hat (34) and e_new = y - C x_hat from the buffers; nothing is written
-    /// to the value arrays, so a failure leaves the outputs at their last good values.
+    /// to the value arrays, so a failure leaves the outputs at their last good values. Skipped
+    /// when they are already the outputs at these y, x_hat (and the same parameters).
     fn outputs(&mut self) -> Result<(), StepError> {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
+        if self.fresh && same(&self.key_y, &self.y) && same(&self.key_x_hat, &self.x_hat) {
+            return Ok(());
+        }
+        self.fresh = false;
+        self.compute_outputs()?;
+        self.key_y.copy_from_slice(&self.y);
+        self.key_x_hat.copy_from_slice(&self.x_hat);
+        self.fresh = true;
+        Ok(())
+    }
+
+    fn compute_outputs(&mut self) -> Result<(), StepError> {
         self.oc.control(&self.y, &self.x_hat, &mut self.u_new)?;
         let nx = self.l.nx;
         for (j, e) in self.e_new.iter_mut().enumerate() {
@@ -127,6 +149,7 @@ impl Model for ObserverController {
     /// Copies the tunable parameters into the runtime and lets it validate them and derive
     /// alpha ||P21|| P21^-1 once (allocation-free), so that do_step never does.
     fn parameters_changed(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        self.fresh = false;
         let l = self.l;
         let code = v.integer(l.injection);
         let p = &mut self.oc.params;
@@ -149,6 +172,7 @@ impl Model for ObserverController {
     }
 
     fn initialize(&mut self, _time: f64, v: &mut Values) -> Result<(), ModelError> {
+        self.fresh = false;
         let l = self.l;
         self.x_hat.copy_from_slice(v.reals(l.x_hat0, l.nx));
         v.reals_mut(l.x_hat, l.nx).copy_from_slice(&self.x_hat);

@@ -2,7 +2,7 @@
 
 use super::CONSTANTS;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(super) enum Un {
     Neg,
     Sin,
@@ -59,7 +59,7 @@ impl Un {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(super) enum Bin {
     Add,
     Sub,

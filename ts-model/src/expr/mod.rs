@@ -40,9 +40,11 @@ mod functions;
 mod lex;
 mod lower;
 mod parse;
+mod program;
 mod scalar;
 
 pub use functions::{is_identifier, is_reserved};
+pub use program::{Program, ProgramError};
 pub use scalar::ExprScalar;
 
 use functions::{Bin, Un};

@@ -23,6 +23,8 @@ pub struct SimOptions {
     pub injection: Injection,
     /// Internal step of the observer.
     pub observer_dt: f64,
+    /// Boundary-layer width of the injection (used by [`Injection::BoundaryLayer`]).
+    pub eps: f64,
     /// RK4 sub-step of the plant.
     pub plant_dt: f64,
     /// Plant parameters to override, by name (e.g. `("c", -0.5)` for xi = -0.5 x2).
@@ -38,6 +40,7 @@ impl Default for SimOptions {
             x_hat0: None,
             injection: Injection::default(),
             observer_dt: super::observer::DEFAULT_DT,
+            eps: super::observer::DEFAULT_EPS,
             plant_dt: super::plant::DEFAULT_DT,
             parameters: Vec::new(),
         }
@@ -151,6 +154,7 @@ pub fn simulate(
     let mut oc = ObserverController::new(model, gains)?;
     oc.params.injection = opts.injection;
     oc.params.dt = opts.observer_dt;
+    oc.params.eps = opts.eps;
     oc.prepare()?;
 
     let (nx, nu, ny) = (model.nx(), model.nu(), model.ny());

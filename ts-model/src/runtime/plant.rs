@@ -10,7 +10,7 @@
 
 use super::linalg::{mat_vec_add, norm};
 use super::{check_finite, check_len, substep_count, StepError};
-use crate::expr::Expr;
+use crate::expr::{Expr, Program};
 use crate::TsModel;
 
 /// Default RK4 sub-step (issue 13: 5x cheaper than 1e-4, accuracy in the module docs).
@@ -59,25 +59,26 @@ pub struct PlantIntegrator {
 /// The right-hand side of (1), separate from the RK4 stages so both can be borrowed at once.
 #[derive(Debug, Clone)]
 struct Rhs {
-    f: Vec<Expr>,
-    xi: Vec<Expr>,
+    /// f (n_x expressions) then xi (n_xi), one program over the variables in the model file's
+    /// order (states, inputs, parameters): a subexpression shared by several formulas, such as
+    /// (59)'s sin(x2), is computed once per evaluation.
+    program: Program,
     /// R (n_x x n_xi), row-major.
     r: Vec<f64>,
-    /// Expression variables in the model file's order: states, inputs, parameters.
-    vars: Vec<f64>,
     xiv: Vec<f64>,
 }
 
 impl Rhs {
-    /// dx = f(x, u) + R xi(x, u); `vars[n_x..n_x + n_u]` already holds u.
+    /// dx = f(x, u) + R xi(x, u); the program's variables already hold u and the parameters.
     fn eval(&mut self, x: &[f64], dx: &mut [f64]) {
         let nx = x.len();
-        self.vars[..nx].copy_from_slice(x);
-        for (d, f) in dx.iter_mut().zip(&self.f) {
-            *d = f.eval(&self.vars);
+        self.program.vars_mut()[..nx].copy_from_slice(x);
+        self.program.run();
+        for (i, d) in dx.iter_mut().enumerate() {
+            *d = self.program.value(i);
         }
-        for (v, xi) in self.xiv.iter_mut().zip(&self.xi) {
-            *v = xi.eval(&self.vars);
+        for (j, v) in self.xiv.iter_mut().enumerate() {
+            *v = self.program.value(nx + j);
         }
         mat_vec_add(&self.r, nx, self.xiv.len(), &self.xiv, dx);
     }
@@ -129,16 +130,19 @@ impl PlantIntegrator {
             Expr::parse(e.source(), &names)
                 .map_err(|err| shape(format!("plant.{what}[{i}]: {err}")))
         };
-        let f =
+        let exprs =
             p.f.iter()
                 .enumerate()
                 .map(|(i, e)| compile("f", i, e))
+                .chain(p.xi.iter().enumerate().map(|(i, e)| compile("xi", i, e)))
                 .collect::<Result<Vec<_>, _>>()?;
-        let xi =
-            p.xi.iter()
-                .enumerate()
-                .map(|(i, e)| compile("xi", i, e))
-                .collect::<Result<Vec<_>, _>>()?;
+        // Every expression was compiled against `names`, so they fit one program.
+        let mut program =
+            Program::new(&exprs).map_err(|err| shape(format!("plant expressions: {err}")))?;
+        program.vars_mut()[..nx + nu].fill(0.0);
+        for (v, (_, value)) in program.vars_mut()[nx + nu..].iter_mut().zip(&p.parameters) {
+            *v = *value;
+        }
         let r = (0..nx)
             .flat_map(|i| (0..nxi).map(move |j| (i, j)))
             .map(|ij| model.r[ij])
@@ -147,17 +151,13 @@ impl PlantIntegrator {
             .flat_map(|i| (0..nx).map(move |j| (i, j)))
             .map(|ij| model.c[ij])
             .collect();
-        let mut vars = vec![0.0; nx + nu];
-        vars.extend(p.parameters.iter().map(|(_, v)| *v));
         Ok(PlantIntegrator {
             nx,
             nu,
             ny,
             rhs: Rhs {
-                f,
-                xi,
+                program,
                 r,
-                vars,
                 xiv: vec![0.0; nxi],
             },
             c,
@@ -199,7 +199,7 @@ impl PlantIntegrator {
 
     /// Current parameter values, in the order of [`PlantIntegrator::parameter_names`].
     pub fn parameters(&self) -> &[f64] {
-        &self.rhs.vars[self.nx + self.nu..]
+        &self.rhs.program.vars()[self.nx + self.nu..]
     }
 
     /// The current value of the parameter `name`.
@@ -238,7 +238,7 @@ impl PlantIntegrator {
             });
         }
         let off = self.nx + self.nu;
-        self.rhs.vars[off + i] = value;
+        self.rhs.program.vars_mut()[off + i] = value;
         Ok(())
     }
 
@@ -272,7 +272,7 @@ impl PlantIntegrator {
         check_len("dx", dx, self.nx)?;
         check_finite("x", x)?;
         check_finite("u", u)?;
-        self.rhs.vars[self.nx..self.nx + self.nu].copy_from_slice(u);
+        self.rhs.program.vars_mut()[self.nx..self.nx + self.nu].copy_from_slice(u);
         self.rhs.eval(x, &mut self.k1);
         check_finite("dx (plant right-hand side)", &self.k1)?;
         dx.copy_from_slice(&self.k1);
@@ -294,7 +294,7 @@ impl PlantIntegrator {
         }
         let n = substep_count(h, self.dt)?;
         let nx = self.nx;
-        self.rhs.vars[nx..nx + self.nu].copy_from_slice(u);
+        self.rhs.program.vars_mut()[nx..nx + self.nu].copy_from_slice(u);
         self.xw.copy_from_slice(x);
         let dt = h / n as f64;
         let (k1, k2, k3, k4, xt, xw) = (

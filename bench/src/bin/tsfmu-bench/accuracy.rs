@@ -99,9 +99,10 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         let opts = SimOptions {
             injection: inj,
             observer_dt: dt,
+            eps,
             ..SimOptions::default()
         };
-        let (err_x, err_xhat) = match simulate_eps(&fig, &opts, eps) {
+        let (err_x, err_xhat) = match simulate(&fig.model, &fig.gains, &opts) {
             Ok(tr) => errors(&tr, &r)?,
             Err(_) => (f64::INFINITY, f64::INFINITY),
         };
@@ -123,42 +124,6 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     }
     let plant = plant_rows(&fig)?;
     Ok(report(&rows, &plant))
-}
-
-/// simulate() with the boundary-layer width set (SimOptions has no eps).
-fn simulate_eps(fig: &Fig1, opts: &SimOptions, eps: f64) -> Result<Trajectory> {
-    if eps == DEFAULT_EPS {
-        return Ok(simulate(&fig.model, &fig.gains, opts)?);
-    }
-    // The same loop as closed_loop::simulate, with eps.
-    let mut oc = fig.runtime(opts.injection, opts.observer_dt, eps);
-    let mut p = Plant::new(&fig.model)?;
-    let (mut x, mut x_hat) = (fig.x0.clone(), fig.x_hat0.clone());
-    let (mut y, mut u) = (vec![0.0; 1], vec![0.0; 1]);
-    let steps = fig.steps();
-    let mut tr = Trajectory {
-        nx: 2,
-        nu: 1,
-        t: Vec::new(),
-        x: Vec::new(),
-        x_hat: Vec::new(),
-        u: Vec::new(),
-    };
-    for k in 0..=steps {
-        let t = if k < steps { fig.ts[k] } else { opts.t_end };
-        p.output(&x, &mut y)?;
-        oc.control(&y, &x_hat, &mut u)?;
-        tr.t.push(t);
-        tr.x.extend_from_slice(&x);
-        tr.x_hat.extend_from_slice(&x_hat);
-        tr.u.extend_from_slice(&u);
-        if k == steps {
-            break;
-        }
-        p.step(&mut x, &u, fig.hs[k])?;
-        oc.step(&mut x_hat, &y, &u, fig.hs[k])?;
-    }
-    Ok(tr)
 }
 
 /// The plant's RK4 sub-step: closed-loop effect (against plant dt = 1e-5) and cost.

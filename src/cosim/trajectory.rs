@@ -105,17 +105,32 @@ pub trait Record {
 const RESERVE_ROWS: usize = 1 << 16;
 
 impl Record for Trajectory {
+    /// Starts empty; a trajectory reused for the same signals (a sweep's runs) keeps its memory.
     fn begin(&mut self, signals: &[(Source, String)], rows: usize) -> anyhow::Result<()> {
         let rows = rows.min(RESERVE_ROWS);
-        self.t = Vec::with_capacity(rows);
-        self.signals = signals
-            .iter()
-            .map(|(source, name)| Signal {
-                source: *source,
-                name: name.clone(),
-                values: Vec::with_capacity(rows),
-            })
-            .collect();
+        self.t.clear();
+        self.t.reserve(rows);
+        let same = self.signals.len() == signals.len()
+            && self
+                .signals
+                .iter()
+                .zip(signals)
+                .all(|(s, (source, name))| s.source == *source && s.name == *name);
+        if same {
+            for s in &mut self.signals {
+                s.values.clear();
+                s.values.reserve(rows);
+            }
+        } else {
+            self.signals = signals
+                .iter()
+                .map(|(source, name)| Signal {
+                    source: *source,
+                    name: name.clone(),
+                    values: Vec::with_capacity(rows),
+                })
+                .collect();
+        }
         Ok(())
     }
 

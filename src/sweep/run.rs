@@ -40,6 +40,8 @@ struct Worker<'a> {
     ctrl_fixed: Vec<Vec<Setter>>,
     /// Per vary entry: its role and (value reference, type) in the plant / in each controller.
     vary: Vec<(Role, Vec<(u32, Kind)>)>,
+    /// The last run's rows, reused so that a run allocates no new trajectory.
+    traj: crate::cosim::Trajectory,
 }
 
 impl<'a> Worker<'a> {
@@ -91,6 +93,7 @@ impl<'a> Worker<'a> {
             plant_fixed,
             ctrl_fixed,
             vary,
+            traj: crate::cosim::Trajectory::default(),
         })
     }
 
@@ -118,7 +121,8 @@ impl<'a> Worker<'a> {
         let (Some(plant), Some(ctrl)) = (self.plant.as_mut(), self.ctrls[v].as_mut()) else {
             unreachable!("instantiated by run")
         };
-        let r = (|| -> Result<crate::cosim::Trajectory> {
+        let traj = &mut self.traj;
+        let r = (|| -> Result<()> {
             plant.prepare()?;
             ctrl.prepare()?;
             // Plant first, then controller; fixed values, then the varied ones in spec order.
@@ -138,10 +142,10 @@ impl<'a> Worker<'a> {
                     ctrl.set_value(refs[v].0, refs[v].1, s.values[i])?;
                 }
             }
-            master::run(plant, ctrl, &self.opts)
+            master::run_into(plant, ctrl, &self.opts, traj)
         })();
         match r {
-            Ok(traj) => Ok(metrics::compute(&traj, self.settings)),
+            Ok(()) => Ok(metrics::compute(&self.traj, self.settings)),
             Err(e) => Err(
                 match plant.failure.clone().or_else(|| ctrl.failure.clone()) {
                     Some(f) => (f.status.to_string(), f.message),

@@ -19,12 +19,17 @@ use std::env;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The FMU kinds: (library name of the cdylib = modelIdentifier, package folder = package name).
-/// The only list: the sources watched, the nested build's `-p` arguments and
-/// `OUT_DIR/fmu_binaries.rs` (the embedded binaries, `src/package/registry.rs`) derive from it.
-const FMUS: [(&str, &str); 2] = [
-    ("tsfmu_controller", "fmu-controller"),
-    ("tsfmu_plant", "fmu-plant"),
+/// The FMU kinds: (library name of the cdylib = modelIdentifier, package folder = package name,
+/// the model crate's type that implements `model_description::FmuPackage`). The only list: the
+/// sources watched, the nested build's `-p` arguments and `OUT_DIR/fmu_binaries.rs` (the kinds
+/// `tsfmu export` packages with their embedded binaries, `src/package/registry.rs`) derive from it.
+const FMUS: [(&str, &str, &str); 2] = [
+    (
+        "tsfmu_controller",
+        "fmu-controller",
+        "controller_model::ControllerData",
+    ),
+    ("tsfmu_plant", "fmu-plant", "plant_model::PlantData"),
 ];
 /// What every FMU binary is built from besides its own folder.
 const COMMON_SOURCES: [&str; 6] = [
@@ -38,7 +43,7 @@ const COMMON_SOURCES: [&str; 6] = [
 
 fn main() {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
-    for s in FMUS.iter().map(|(_, dir)| *dir).chain(COMMON_SOURCES) {
+    for s in FMUS.iter().map(|(_, dir, _)| *dir).chain(COMMON_SOURCES) {
         println!("cargo:rerun-if-changed={}", root.join(s).display());
     }
     println!("cargo:rerun-if-env-changed=TSFMU_FMU_DIR");
@@ -68,10 +73,11 @@ fn main() {
     write_fmu_binaries(&lib_dir);
 }
 
-/// `OUT_DIR/fmu_binaries.rs`: one `FmuKind` per entry of [`FMUS`] with its binary embedded.
+/// `OUT_DIR/fmu_binaries.rs`: one `FmuKind` per entry of [`FMUS`] with its binary embedded and
+/// its packaging function.
 fn write_fmu_binaries(lib_dir: &Path) {
     let mut kinds = String::new();
-    for (name, _) in FMUS {
+    for (name, package, data) in FMUS {
         let so = lib_dir.join(format!("lib{name}.so"));
         if !so.is_file() {
             panic!("FMU binary {} was not built", so.display());
@@ -80,8 +86,12 @@ fn write_fmu_binaries(lib_dir: &Path) {
             .to_str()
             .expect("the FMU binary's path is UTF-8")
             .to_string();
+        let stem = package.strip_prefix("fmu-").unwrap_or(package);
         kinds += &format!(
-            "    FmuKind {{\n        model_identifier: {name:?},\n        binary: include_bytes!({so:?}),\n    }},\n"
+            "    FmuKind {{\n        model_identifier: {name:?},\n        file_stem: {stem:?},\n        \
+             binary: include_bytes!({so:?}),\n        \
+             model_crate_identifier: <{data} as model_description::FmuPackage>::MODEL_IDENTIFIER,\n        \
+             package: crate::package::fmu::package_kind::<{data}>,\n    }},\n"
         );
     }
     let code = format!(
@@ -213,7 +223,7 @@ fn build_fmus(root: &Path) -> PathBuf {
     let status = cmd
         .current_dir(root)
         .arg("--release")
-        .args(FMUS.iter().flat_map(|(_, package)| ["-p", package]))
+        .args(FMUS.iter().flat_map(|(_, package, _)| ["-p", package]))
         // No host needs the symbol table; the dynamic table keeps the 34 exports.
         .args(["--config", "profile.release.strip=\"symbols\""])
         .arg("--target-dir")

@@ -1,12 +1,13 @@
-//! `tsfmu export [MODEL.toml] [--design design.json] --out DIR`: the controller and plant FMUs
-//! (packaged by [`crate::package::fmu`]) and the closed loop as an SSP.
+//! `tsfmu export [MODEL.toml] [--design design.json] --out DIR`: one FMU per kind of build.rs's
+//! list (packaged by [`crate::package::fmu`]) and the closed loop as an SSP.
 
 use super::load_model;
-use crate::package::fmu::{package_controller, package_plant};
+use crate::package::fmu::Packaged;
+use crate::package::registry::FmuKind;
 use crate::package::{atomic, registry, ssp};
 use anyhow::{bail, Context, Result};
 use controller_model::{published_design, ControllerData};
-use plant_model::PlantData;
+use model_description::{ExportInputs, Exported};
 use std::path::{Path, PathBuf};
 use ts_model::TsModel;
 
@@ -73,8 +74,8 @@ fn choose_design(model: &TsModel, design: Option<&Path>) -> Result<(Vec<u8>, Str
     ))
 }
 
-/// Write DIR/controller.fmu and DIR/plant.fmu (the plant only if the model has one), and with
-/// both DIR/closed_loop.ssp.
+/// Write DIR/<kind>.fmu for every FMU kind the inputs make (the plant only if the model has
+/// one), and with the controller and the plant DIR/closed_loop.ssp.
 pub fn run(args: &ExportArgs) -> Result<()> {
     crate::interrupt::install()?;
     let model = load_model(args.model.as_ref())?;
@@ -102,53 +103,73 @@ pub fn run(args: &ExportArgs) -> Result<()> {
             );
         }
     }
-    let mut extra = match &args.binaries {
-        Some(dir) => crate::package::binaries::load(dir, &registry::identifiers())?,
-        None => Default::default(),
+    let inputs = ExportInputs {
+        model_toml: &model.source,
+        model_origin: &model_origin,
+        design_json: &design_bytes,
+        design_origin: &design_origin,
     };
-    let mut extra_of = |id: &str| extra.remove(id).unwrap_or_default();
-    let controller = package_controller(
-        &ctrl,
-        registry::controller(),
-        extra_of(controller_model::MODEL_IDENTIFIER),
-    )?;
-    let plant_extra = extra_of(plant_model::MODEL_IDENTIFIER);
-    let plant = match model.plant {
-        Some(_) => {
-            let data = PlantData::from_text(&model.source, &model_origin)?;
-            Some(package_plant(&data, registry::plant(), plant_extra)?)
-        }
-        None if !plant_extra.is_empty() => bail!(
-            "--binaries holds plant binaries ({}), but model {} has no [plant] section",
-            plant_extra
-                .iter()
-                .map(|(n, _)| n.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            model.name
-        ),
-        None => None,
-    };
+    let fmus = package_all(&inputs, args.binaries.as_deref())?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output folder {}", args.out.display()))?;
     println!("{how}");
     // The FMUs and the SSP are one set: renamed into place only when all are written.
     let mut set = atomic::FileSet::new();
-    let path = args.out.join("controller.fmu");
-    set.stage(&path, &controller)?;
-    println!("wrote {} ({} bytes)", path.display(), controller.len());
-    match plant {
-        Some(bytes) => {
-            let path = args.out.join("plant.fmu");
-            set.stage(&path, &bytes)?;
-            println!("wrote {} ({} bytes)", path.display(), bytes.len());
-            // Both FMUs wired as the built-in master couples them (src/package/ssp.rs).
-            let ssp = ssp::closed_loop_ssp(&controller, &bytes, &[], &[])?;
-            let path = args.out.join("closed_loop.ssp");
-            set.stage(&path, &ssp)?;
-            println!("wrote {} ({} bytes)", path.display(), ssp.len());
+    for (kind, fmu) in &fmus {
+        match fmu {
+            Exported::Ready(bytes) => {
+                let path = args.out.join(format!("{}.fmu", kind.file_stem));
+                set.stage(&path, bytes)?;
+                println!("wrote {} ({} bytes)", path.display(), bytes.len());
+            }
+            Exported::Absent(why) => println!("{why}: no {}.fmu", kind.file_stem),
         }
-        None => println!("model {} has no [plant] section: no plant.fmu", model.name),
+    }
+    let ready = |id: &str| {
+        fmus.iter().find_map(|(k, f)| match f {
+            Exported::Ready(bytes) if k.model_identifier == id => Some(bytes),
+            _ => None,
+        })
+    };
+    let loop_fmus = (
+        ready(controller_model::MODEL_IDENTIFIER),
+        ready(plant_model::MODEL_IDENTIFIER),
+    );
+    if let (Some(controller), Some(plant)) = loop_fmus {
+        // Both FMUs wired as the built-in master couples them (src/package/ssp.rs).
+        let ssp = ssp::closed_loop_ssp(controller, plant, &[], &[])?;
+        let path = args.out.join("closed_loop.ssp");
+        set.stage(&path, &ssp)?;
+        println!("wrote {} ({} bytes)", path.display(), ssp.len());
     }
     set.commit()
+}
+
+/// Every kind of build.rs's list packaged, in its order, with the `--binaries` of other
+/// platforms; binaries for a kind the inputs make no FMU of are an error.
+fn package_all(
+    inputs: &ExportInputs,
+    binaries: Option<&Path>,
+) -> Result<Vec<(&'static FmuKind, Packaged)>> {
+    let mut extra = match binaries {
+        Some(dir) => crate::package::binaries::load(dir, &registry::identifiers())?,
+        None => Default::default(),
+    };
+    let mut fmus = Vec::new();
+    for kind in &registry::FMU_KINDS {
+        let extra = extra.remove(kind.model_identifier).unwrap_or_default();
+        let names: Vec<String> = extra.iter().map(|(n, _)| n.clone()).collect();
+        let fmu = (kind.package)(inputs, kind.binary, extra)?;
+        if let Exported::Absent(why) = &fmu {
+            if !names.is_empty() {
+                bail!(
+                    "--binaries holds {} binaries ({}), but {why}",
+                    kind.file_stem,
+                    names.join(", ")
+                );
+            }
+        }
+        fmus.push((kind, fmu));
+    }
+    Ok(fmus)
 }

@@ -4,7 +4,7 @@
 //! Fig. 1 uses the published gains (63)-(64); the designed gains run beside them with the same plant.
 
 use crate::cosim::{self as simulate, plot, Source, Trajectory};
-use crate::package::fmu::{controller_fmu, plant_fmu};
+use crate::package::fmu::fmu_bytes;
 use crate::package::{atomic, registry};
 use anyhow::{Context, Result};
 use controller_model::{design_json, published_design, ControllerData};
@@ -53,7 +53,7 @@ pub fn run(args: &Fig1Args) -> Result<()> {
     let published = published_design(&model).context("the paper example has published gains")?;
     let plant_path = out("plant.fmu");
     let plant = PlantData::from_text(&model.source, ORIGIN)?;
-    let plant_staged = set.stage(&plant_path, &plant_fmu(&plant, registry::plant())?)?;
+    let plant_staged = set.stage(&plant_path, &fmu_bytes(&plant, registry::plant())?)?;
     println!("plant:       {}", plant_path.display());
     let published_path = out("controller.fmu");
     let published_staged = set.stage(
@@ -122,7 +122,7 @@ pub fn run(args: &Fig1Args) -> Result<()> {
 
 fn controller_bytes(model: &TsModel, file: &DesignFile, origin: &str) -> Result<Vec<u8>> {
     let data = ControllerData::from_bytes(&model.source, ORIGIN, &design_json(file), origin)?;
-    controller_fmu(&data, registry::controller())
+    fmu_bytes(&data, registry::controller())
 }
 
 /// ||x(t)|| at every row, from the plant's outputs x[i].

@@ -6,9 +6,9 @@
 
 use super::zip::{zip_bytes, Entry};
 use anyhow::{bail, Context, Result};
-use controller_model::ControllerData;
-use model_description::{format_f64, render, Kind, ModelInfo, ScalarVariable};
-use plant_model::PlantData;
+use model_description::{
+    format_f64, render, ExportInputs, Exported, FmuPackage, Kind, ModelInfo, ScalarVariable,
+};
 
 /// FMI 2.0 platform folder of the embedded binaries (build.rs builds them for the host).
 pub fn platform() -> Result<&'static str> {
@@ -19,63 +19,38 @@ pub fn platform() -> Result<&'static str> {
     }
 }
 
-/// The controller .fmu bytes for validated model data and the controller binary.
-pub fn controller_fmu(data: &ControllerData, binary: &[u8]) -> Result<Vec<u8>> {
-    package_controller(data, binary, Vec::new())
+/// The .fmu bytes of one kind from its inputs, or why the kind has none for them
+/// ([`Exported::Absent`]); `extra`: binaries of other platforms (archive name, bytes).
+pub type Packaged = Exported<Vec<u8>>;
+
+/// [`Packaged`] for the model crate's type `K` (build.rs names it for each kind).
+pub fn package_kind<K: FmuPackage>(
+    inputs: &ExportInputs,
+    binary: &[u8],
+    extra: Vec<(String, Vec<u8>)>,
+) -> Result<Packaged> {
+    Ok(match K::from_inputs(inputs)? {
+        Exported::Ready(data) => Exported::Ready(package_data(&data, binary, extra)?),
+        Exported::Absent(why) => Exported::Absent(why),
+    })
 }
 
-/// The plant .fmu bytes for model data with a `[plant]` and the plant binary.
-pub fn plant_fmu(data: &PlantData, binary: &[u8]) -> Result<Vec<u8>> {
-    package_plant(data, binary, Vec::new())
+/// The .fmu bytes for validated model data (the controller's, a plant's with its `[plant]`)
+/// and its binary.
+pub fn fmu_bytes<K: FmuPackage>(data: &K, binary: &[u8]) -> Result<Vec<u8>> {
+    package_data(data, binary, Vec::new())
 }
 
-/// Like [`controller_fmu`], with binaries of other platforms (archive name, bytes).
-pub fn package_controller(
-    data: &ControllerData,
+/// Like [`fmu_bytes`], with binaries of other platforms (archive name, bytes).
+fn package_data<K: FmuPackage>(
+    data: &K,
     binary: &[u8],
     extra: Vec<(String, Vec<u8>)>,
 ) -> Result<Vec<u8>> {
-    let d = data.description()?;
-    let intro = controller_model::docs::intro(data, html);
-    let doc = documentation(
-        &d.info,
-        &d.variables,
-        &intro,
-        &controller_model::docs::READINGS,
-    );
-    package(
-        &d.info,
-        &d.variables,
-        binary,
-        vec![
-            (
-                controller_model::MODEL_FILE,
-                data.model_toml.as_bytes().to_vec(),
-            ),
-            (controller_model::DESIGN_FILE, data.design_json.clone()),
-        ],
-        doc,
-        extra,
-    )
-}
-
-/// Like [`plant_fmu`], with binaries of other platforms (archive name, bytes).
-pub fn package_plant(
-    data: &PlantData,
-    binary: &[u8],
-    extra: Vec<(String, Vec<u8>)>,
-) -> Result<Vec<u8>> {
-    let d = data.description()?;
-    let intro = plant_model::docs::intro(data, html);
-    let doc = documentation(&d.info, &d.variables, &intro, &plant_model::docs::READINGS);
-    package(
-        &d.info,
-        &d.variables,
-        binary,
-        vec![(plant_model::MODEL_FILE, data.model_toml.as_bytes().to_vec())],
-        doc,
-        extra,
-    )
+    let (info, variables) = data.table()?;
+    let intro = data.intro(html);
+    let doc = documentation(&info, &variables, &intro, K::READINGS);
+    package(&info, &variables, binary, data.resources(), doc, extra)
 }
 
 fn package(

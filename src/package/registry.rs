@@ -1,13 +1,22 @@
 //! The FMU kinds tsfmu exports and their linux64 binaries. The list comes from build.rs
 //! (`FMUS`, the only one), which builds each binary and writes `OUT_DIR/fmu_binaries.rs`.
 
+use super::fmu::Packaged;
 use anyhow::{anyhow, Result};
+use model_description::ExportInputs;
 
-/// One FMU kind: the cdylib's name (= the modelIdentifier) and its embedded binary.
+/// One FMU kind: the cdylib's name (= the modelIdentifier), the archive's file stem (the
+/// package folder without `fmu-`), its embedded binary and how its model crate packages it.
 #[derive(Clone, Copy, Debug)]
 pub struct FmuKind {
     pub model_identifier: &'static str,
+    pub file_stem: &'static str,
     pub binary: &'static [u8],
+    /// `MODEL_IDENTIFIER` of the model crate's `FmuPackage` (must be `model_identifier`).
+    pub model_crate_identifier: &'static str,
+    /// [`super::fmu::package_kind`] for the model crate's type: inputs, binary, binaries of
+    /// other platforms -> the .fmu bytes, or why this kind has none for the inputs.
+    pub package: fn(&ExportInputs, &[u8], Vec<(String, Vec<u8>)>) -> Result<Packaged>,
 }
 
 include!(concat!(env!("OUT_DIR"), "/fmu_binaries.rs"));
@@ -45,16 +54,14 @@ pub fn plant() -> &'static [u8] {
 mod tests {
     #[test]
     fn every_model_crate_has_its_binary_and_nothing_else_is_built() {
-        assert_eq!(
-            super::identifiers(),
-            [
-                controller_model::MODEL_IDENTIFIER,
-                plant_model::MODEL_IDENTIFIER
-            ]
-        );
-        assert!(super::binary("tsfmu_other").is_err());
-        for k in super::FMU_KINDS {
+        let ids = super::identifiers();
+        assert!(ids.contains(&controller_model::MODEL_IDENTIFIER));
+        assert!(ids.contains(&plant_model::MODEL_IDENTIFIER));
+        for (i, k) in super::FMU_KINDS.iter().enumerate() {
+            assert_eq!(k.model_identifier, k.model_crate_identifier);
+            assert!(!ids[..i].contains(&k.model_identifier), "{ids:?}");
             assert_eq!(&k.binary[..4], b"\x7fELF", "{}", k.model_identifier);
         }
+        assert!(super::binary("tsfmu_other").is_err());
     }
 }

@@ -7,7 +7,7 @@ use super::spec::{Role, Source, Spec, SpecError};
 use super::table::Layout;
 use crate::cosim::master;
 use crate::cosim::slave::Fmu;
-use crate::package::fmu::{controller_fmu, plant_fmu};
+use crate::package::fmu::fmu_bytes;
 use anyhow::{Context, Result};
 use controller_model::{design_json, published_design, ControllerData};
 use plant_model::PlantData;
@@ -172,55 +172,14 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
     let plant_path = dir.join("plant.fmu");
     let plant_staged = set.stage(
         &plant_path,
-        &plant_fmu(&plant, crate::package::registry::plant())?,
+        &fmu_bytes(&plant, crate::package::registry::plant())?,
     )?;
     let mut controllers = Vec::new();
     let mut finals = Vec::new();
     let mut certs = Vec::new();
     for g in gains {
         let field = format!("export.gains ({g})");
-        let (label, file_bytes, cert) = match g.as_str() {
-            "published" => {
-                let file = published_design(&m).ok_or_else(|| {
-                    spec_err(
-                        spec,
-                        &field,
-                        format!("model {} has no [published] gains", m.name),
-                    )
-                })?;
-                // The FMU holds the published gains exactly as `tsfmu export` ships them; the
-                // certificate of the same G1, G2, K comes from `design --use-published-gains`.
-                let opts = ts_design::DesignOptions {
-                    use_published_gains: true,
-                    ..Default::default()
-                };
-                let cert = ts_design::design(&m, &opts)
-                    .ok()
-                    .and_then(|d| d.file.report.get("certificate").cloned());
-                ("published".to_string(), design_json(&file), cert)
-            }
-            "designed" => {
-                let d = ts_design::design(&m, &ts_design::DesignOptions::default())
-                    .map_err(|e| spec_err(spec, &field, e))?
-                    .require_passed()
-                    .map_err(|e| spec_err(spec, &field, e))?;
-                let cert = d.file.report.get("certificate").cloned();
-                ("designed".to_string(), design_json(&d.file), cert)
-            }
-            path => {
-                let p = Path::new(path);
-                let bytes =
-                    ts_model::regular_file::read_regular(p, ts_model::regular_file::MAX_FILE_BYTES)
-                        .map_err(|e| spec_err(spec, &field, format!("cannot read {path}: {e}")))?;
-                let cert = serde_json::from_slice::<Value>(&bytes)
-                    .ok()
-                    .and_then(|v| v.pointer("/report/certificate").cloned());
-                let stem = p
-                    .file_stem()
-                    .map_or("design".into(), |s| s.to_string_lossy().to_string());
-                (stem, bytes, cert)
-            }
-        };
+        let (label, file_bytes, cert) = gain_set(spec, &m, g, &field)?;
         if controllers
             .iter()
             .any(|(l, _): &(String, PathBuf)| *l == label)
@@ -236,7 +195,7 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
         let path = dir.join(format!("controller_{label}.fmu"));
         let staged = set.stage(
             &path,
-            &controller_fmu(&data, crate::package::registry::controller())?,
+            &fmu_bytes(&data, crate::package::registry::controller())?,
         )?;
         controllers.push((label, staged));
         finals.push(path);
@@ -250,6 +209,58 @@ fn export(spec: &Spec, model: Option<&Path>, gains: &[String], out: &Path) -> Re
         controllers_staged: controllers,
         certificates: certs,
         model: m,
+    })
+}
+
+/// The label, design file bytes and certificate of gain set `g` (`published`, `designed` or a
+/// design.json path); `field` names it in errors.
+fn gain_set(
+    spec: &Spec,
+    m: &TsModel,
+    g: &str,
+    field: &str,
+) -> Result<(String, Vec<u8>, Option<Value>)> {
+    Ok(match g {
+        "published" => {
+            let file = published_design(m).ok_or_else(|| {
+                spec_err(
+                    spec,
+                    field,
+                    format!("model {} has no [published] gains", m.name),
+                )
+            })?;
+            // The FMU holds the published gains exactly as `tsfmu export` ships them; the
+            // certificate of the same G1, G2, K comes from `design --use-published-gains`.
+            let opts = ts_design::DesignOptions {
+                use_published_gains: true,
+                ..Default::default()
+            };
+            let cert = ts_design::design(m, &opts)
+                .ok()
+                .and_then(|d| d.file.report.get("certificate").cloned());
+            ("published".to_string(), design_json(&file), cert)
+        }
+        "designed" => {
+            let d = ts_design::design(m, &ts_design::DesignOptions::default())
+                .map_err(|e| spec_err(spec, field, e))?
+                .require_passed()
+                .map_err(|e| spec_err(spec, field, e))?;
+            let cert = d.file.report.get("certificate").cloned();
+            ("designed".to_string(), design_json(&d.file), cert)
+        }
+        path => {
+            let p = Path::new(path);
+            let bytes =
+                ts_model::regular_file::read_regular(p, ts_model::regular_file::MAX_FILE_BYTES)
+                    .map_err(|e| spec_err(spec, field, format!("cannot read {path}: {e}")))?;
+            let cert = serde_json::from_slice::<Value>(&bytes)
+                .ok()
+                .and_then(|v| v.pointer("/report/certificate").cloned());
+            let stem = p
+                .file_stem()
+                .map_or("design".into(), |s| s.to_string_lossy().to_string());
+            (stem, bytes, cert)
+        }
     })
 }
 

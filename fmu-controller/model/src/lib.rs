@@ -14,6 +14,7 @@
 
 pub mod data;
 pub mod docs;
+pub mod kind;
 pub mod model;
 pub mod table;
 

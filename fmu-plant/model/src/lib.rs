@@ -13,6 +13,7 @@
 
 pub mod data;
 pub mod docs;
+pub mod kind;
 pub mod model;
 pub mod table;
 

@@ -23,12 +23,9 @@ use std::process::Command;
 /// the model crate's type that implements `model_description::FmuPackage`). The only list: the
 /// sources watched, the nested build's `-p` arguments and `OUT_DIR/fmu_binaries.rs` (the kinds
 /// `tsfmu export` packages with their embedded binaries, `src/package/registry.rs`) derive from it.
-const FMUS: [(&str, &str, &str); 2] = [
-    (
-        "tsfmu_controller",
-        "fmu-controller",
-        "controller_model::ControllerData",
-    ),
+#[rustfmt::skip] // one line per kind
+const FMUS: &[(&str, &str, &str)] = &[
+    ("tsfmu_controller", "fmu-controller", "controller_model::ControllerData"),
     ("tsfmu_plant", "fmu-plant", "plant_model::PlantData"),
 ];
 /// What every FMU binary is built from besides its own folder.

@@ -3,6 +3,7 @@
 
 use super::convert::{bad, check_name, expr, finite, matrix, sized_matrix, vector, Bad};
 use super::raw::{RawDesign, RawModel, RawPlant, RawPublished, RawRegion};
+use crate::expr::Expr;
 use crate::model::{
     Bounds, DesignChoices, Dominant, PlantSpec, PublishedGains, Region, Rule, TsModel,
 };
@@ -70,104 +71,14 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// The raw file into a [`TsModel`], table by table. Long (about 140 lines) because it is one
-/// straight sequence of per-table conversions, most of them named helpers of this file, whose
-/// order fixes which error a file with several faults reports first.
+/// The raw file into a [`TsModel`], table by table: the order of the steps fixes which error a
+/// file with several faults reports first.
 pub(super) fn assemble(raw: RawModel, text: &str) -> Result<TsModel, Bad> {
-    check_model_name(&raw.name)?;
-    for (list, field) in [
-        (&raw.states, "states"),
-        (&raw.inputs, "inputs"),
-        (&raw.outputs, "outputs"),
-    ] {
-        if list.is_empty() {
-            return bad(field, "must name at least one variable");
-        }
-    }
-    let n = Sizes {
-        nx: raw.states.len(),
-        nu: raw.inputs.len(),
-        ny: raw.outputs.len(),
-    };
-    let mut names = Names::default();
-    names.add_all(&raw.states, "states")?;
-    names.add_all(&raw.inputs, "inputs")?;
-    names.add_all(&raw.outputs, "outputs")?;
-    names.add_all(&raw.premise.names, "premise.names")?;
-
-    let c = sized_matrix(&raw.c, n.ny, n.nx, "C", &n.yx())?;
-    let r = matrix(&raw.r, "R")?;
-    if r.nrows() != n.nx {
-        return bad(
-            "R",
-            format!(
-                "expected {} rows ({}), found {}x{}",
-                n.nx,
-                n.x(),
-                r.nrows(),
-                r.ncols()
-            ),
-        );
-    }
-
-    let outputs = strs(&raw.outputs);
-    if raw.premise.expressions.len() != raw.premise.names.len() {
-        return bad(
-            "premise.expressions",
-            format!(
-                "expected {} expressions (one per premise name), found {}",
-                raw.premise.names.len(),
-                raw.premise.expressions.len()
-            ),
-        );
-    }
-    let premise_hint = format!(
-        "premise variables must be measured: use only the output names ({})",
-        outputs.join(", ")
-    );
-    let premise = raw
-        .premise
-        .expressions
-        .iter()
-        .enumerate()
-        .map(|(k, s)| {
-            expr(
-                s,
-                &outputs,
-                &format!("premise.expressions[{k}]"),
-                &premise_hint,
-            )
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-
-    if raw.rules.is_empty() {
-        return bad("rules", "at least one rule is needed");
-    }
-    let premise_names = strs(&raw.premise.names);
-    let membership_hint = if premise_names.is_empty() {
-        "memberships may use only premise names; this file has no [premise]".to_string()
-    } else {
-        format!(
-            "memberships may use only the premise names ({})",
-            premise_names.join(", ")
-        )
-    };
-    let mut rules = Vec::with_capacity(raw.rules.len());
-    for (i, rr) in raw.rules.iter().enumerate() {
-        let f = |what: &str| format!("rules[{i}].{what}");
-        rules.push(Rule {
-            a: sized_matrix(&rr.a, n.nx, n.nx, &f("A"), &n.x())?,
-            b: sized_matrix(&rr.b, n.nx, n.nu, &f("B"), &n.xu())?,
-            membership: expr(
-                &rr.membership,
-                &premise_names,
-                &f("membership"),
-                &membership_hint,
-            )?,
-        });
-    }
+    let (n, mut names) = sizes_and_names(&raw)?;
+    let (c, r) = output_matrices(&raw, &n)?;
+    let premise = premise(&raw)?;
+    let rules = rules(&raw, &n)?;
     let s = rules.len();
-
     let plant = match &raw.plant {
         Some(p) => Some(plant(p, &raw, &n, r.ncols(), &mut names)?),
         None => None,
@@ -209,6 +120,114 @@ pub(super) fn assemble(raw: RawModel, text: &str) -> Result<TsModel, Bad> {
         units,
         source: text.to_string(),
     })
+}
+
+/// The model name, the sizes from the name lists, and the names so far (states, inputs,
+/// outputs, premise), each distinct.
+fn sizes_and_names(raw: &RawModel) -> Result<(Sizes, Names), Bad> {
+    check_model_name(&raw.name)?;
+    for (list, field) in [
+        (&raw.states, "states"),
+        (&raw.inputs, "inputs"),
+        (&raw.outputs, "outputs"),
+    ] {
+        if list.is_empty() {
+            return bad(field, "must name at least one variable");
+        }
+    }
+    let n = Sizes {
+        nx: raw.states.len(),
+        nu: raw.inputs.len(),
+        ny: raw.outputs.len(),
+    };
+    let mut names = Names::default();
+    names.add_all(&raw.states, "states")?;
+    names.add_all(&raw.inputs, "inputs")?;
+    names.add_all(&raw.outputs, "outputs")?;
+    names.add_all(&raw.premise.names, "premise.names")?;
+    Ok((n, names))
+}
+
+/// C (n_y x n_x) and R (n_x rows, one column per model-error input xi) of (1).
+fn output_matrices(raw: &RawModel, n: &Sizes) -> Result<(DMatrix<f64>, DMatrix<f64>), Bad> {
+    let c = sized_matrix(&raw.c, n.ny, n.nx, "C", &n.yx())?;
+    let r = matrix(&raw.r, "R")?;
+    if r.nrows() != n.nx {
+        return bad(
+            "R",
+            format!(
+                "expected {} rows ({}), found {}x{}",
+                n.nx,
+                n.x(),
+                r.nrows(),
+                r.ncols()
+            ),
+        );
+    }
+    Ok((c, r))
+}
+
+/// The premise variables z(y), expressions of the outputs only.
+fn premise(raw: &RawModel) -> Result<Vec<Expr>, Bad> {
+    let outputs = strs(&raw.outputs);
+    if raw.premise.expressions.len() != raw.premise.names.len() {
+        return bad(
+            "premise.expressions",
+            format!(
+                "expected {} expressions (one per premise name), found {}",
+                raw.premise.names.len(),
+                raw.premise.expressions.len()
+            ),
+        );
+    }
+    let premise_hint = format!(
+        "premise variables must be measured: use only the output names ({})",
+        outputs.join(", ")
+    );
+    raw.premise
+        .expressions
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            expr(
+                s,
+                &outputs,
+                &format!("premise.expressions[{k}]"),
+                &premise_hint,
+            )
+        })
+        .collect()
+}
+
+/// The rules (2): A_i, B_i and the membership h_i(z) of the premise names.
+fn rules(raw: &RawModel, n: &Sizes) -> Result<Vec<Rule>, Bad> {
+    if raw.rules.is_empty() {
+        return bad("rules", "at least one rule is needed");
+    }
+    let premise_names = strs(&raw.premise.names);
+    let membership_hint = if premise_names.is_empty() {
+        "memberships may use only premise names; this file has no [premise]".to_string()
+    } else {
+        format!(
+            "memberships may use only the premise names ({})",
+            premise_names.join(", ")
+        )
+    };
+    let mut rules = Vec::with_capacity(raw.rules.len());
+    for (i, rr) in raw.rules.iter().enumerate() {
+        let f = |what: &str| format!("rules[{i}].{what}");
+        rules.push(Rule {
+            a: sized_matrix(&rr.a, n.nx, n.nx, &f("A"), &n.x())?,
+            b: sized_matrix(&rr.b, n.nx, n.nu, &f("B"), &n.xu())?,
+            membership: expr(
+                &rr.membership,
+                &premise_names,
+                &f("membership"),
+                &membership_hint,
+            )?,
+        });
+    }
+    Ok(rules)
 }
 
 /// The model name ends up in FMU model identifiers and file names.

@@ -1,8 +1,22 @@
 //! The co-simulation state machine (FMI 2.0 spec 4.2.4) as bits, and each function's allowed set.
 
-/// One state of an instance; `bit()` is used against the `allowed` masks below.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mode {
+/// The states in their order (their `u8` in FMU state bytes), written once: the enum and
+/// `Mode::ALL` come from this list.
+macro_rules! modes {
+    ($($(#[$doc:meta])* $m:ident,)*) => {
+        /// One state of an instance; `bit()` is used against the `allowed` masks below.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Mode {
+            $($(#[$doc])* $m,)*
+        }
+
+        impl Mode {
+            const ALL: &'static [Mode] = &[$(Mode::$m),*];
+        }
+    };
+}
+
+modes! {
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -27,20 +41,7 @@ impl Mode {
     }
 
     pub(crate) fn from_u8(b: u8) -> Option<Mode> {
-        use Mode::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ]
-        .get(b as usize)
-        .copied()
+        Mode::ALL.get(b as usize).copied()
     }
 }
 

@@ -2,6 +2,7 @@
 //! provided; every other kind is fmi2Discard.
 
 use super::non_null;
+use crate::clock::Clock;
 use crate::fail::{CallResult, Fail};
 use crate::guard::call;
 use crate::mode::allowed;
@@ -31,67 +32,48 @@ fn unsupported_kind(kind: sys::fmi2StatusKind) -> CallResult {
     })
 }
 
-pub unsafe fn get_status<M: Model>(
+/// One status inquiry: `value` is checked, then `read` gives the value of `kind` if this
+/// function provides it (else fmi2Discard, no effect).
+unsafe fn inquire<M: Model, T>(
     c: sys::fmi2Component,
+    name: &'static str,
     kind: sys::fmi2StatusKind,
-    value: *mut sys::fmi2Status,
+    value: *mut T,
+    read: impl Fn(sys::fmi2StatusKind, &Clock) -> Option<T>,
 ) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetStatus", allowed::GET_STATUS, |_, _| {
+    call::<M>(c, name, allowed::GET_STATUS, |_, s| {
         non_null(value, "value")?;
-        unsupported_kind(kind)
-    })
-}
-
-pub unsafe fn get_real_status<M: Model>(
-    c: sys::fmi2Component,
-    kind: sys::fmi2StatusKind,
-    value: *mut f64,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetRealStatus", allowed::GET_STATUS, |_, s| {
-        non_null(value, "value")?;
-        if kind != sys::fmi2StatusKind_fmi2LastSuccessfulTime {
+        let Some(v) = read(kind, &s.clock) else {
             return unsupported_kind(kind);
-        }
+        };
         // SAFETY: `value` is non-NULL (checked) and writable (module docs).
-        unsafe { *value = s.clock.last_successful_time };
+        unsafe { *value = v };
         Ok(Status::Ok)
     })
 }
 
-pub unsafe fn get_integer_status<M: Model>(
-    c: sys::fmi2Component,
-    kind: sys::fmi2StatusKind,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetIntegerStatus", allowed::GET_STATUS, |_, _| {
-        non_null(value, "value")?;
-        unsupported_kind(kind)
-    })
-}
-
-pub unsafe fn get_boolean_status<M: Model>(
-    c: sys::fmi2Component,
-    kind: sys::fmi2StatusKind,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetBooleanStatus", allowed::GET_STATUS, |_, s| {
-        non_null(value, "value")?;
-        if kind != sys::fmi2StatusKind_fmi2Terminated {
-            return unsupported_kind(kind);
+/// The five fmi2Get*Status functions, one line each: name, value type, what it provides.
+macro_rules! status_functions {
+    ($($f:ident, $name:literal, $t:ty, $read:expr;)*) => {$(
+        pub unsafe fn $f<M: Model>(
+            c: sys::fmi2Component,
+            kind: sys::fmi2StatusKind,
+            value: *mut $t,
+        ) -> sys::fmi2Status {
+            // SAFETY: the caller's pointer contract (shim/mod.rs), passed on.
+            unsafe { inquire::<M, $t>(c, $name, kind, value, $read) }
         }
-        // SAFETY: `value` is non-NULL (checked) and writable (module docs).
-        unsafe { *value = s.clock.terminated as sys::fmi2Boolean };
-        Ok(Status::Ok)
-    })
+    )*};
 }
 
-pub unsafe fn get_string_status<M: Model>(
-    c: sys::fmi2Component,
-    kind: sys::fmi2StatusKind,
-    value: *mut sys::fmi2String,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetStringStatus", allowed::GET_STATUS, |_, _| {
-        non_null(value, "value")?;
-        unsupported_kind(kind)
-    })
+status_functions! {
+    get_status, "fmi2GetStatus", sys::fmi2Status, |_, _| None;
+    get_real_status, "fmi2GetRealStatus", f64, |k, clock| {
+        (k == sys::fmi2StatusKind_fmi2LastSuccessfulTime).then_some(clock.last_successful_time)
+    };
+    get_integer_status, "fmi2GetIntegerStatus", i32, |_, _| None;
+    get_boolean_status, "fmi2GetBooleanStatus", i32, |k, clock| {
+        (k == sys::fmi2StatusKind_fmi2Terminated).then_some(clock.terminated as sys::fmi2Boolean)
+    };
+    get_string_status, "fmi2GetStringStatus", sys::fmi2String, |_, _| None;
 }

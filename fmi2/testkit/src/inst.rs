@@ -7,6 +7,22 @@ use std::cell::Cell;
 use std::ffi::CString;
 use std::ptr;
 
+/// What fmi2Instantiate is given besides the strings; the default gives everything, with
+/// loggingOn = true (FMI 2.0 logs nothing through categories that are off).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Callbacks {
+    /// NULL instead of the `fmi2CallbackFunctions` struct.
+    pub no_functions: bool,
+    /// NULL instead of its logger (the test kit's shim).
+    pub no_logger: bool,
+    /// loggingOn = false.
+    pub logging_off: bool,
+}
+
+/// Bits of the value [`Inst::get_reals`] fills its output with: a NaN with a payload no model
+/// computes, so a value the call did not write shows.
+pub const UNWRITTEN_BITS: u64 = 0x7ff8_dead_beef_0000;
+
 /// An instance with its logger; freed on drop. Every method is one FMI call (or a few, named).
 pub struct Inst {
     pub api: Api,
@@ -21,27 +37,26 @@ pub struct Inst {
 unsafe impl Send for Inst {}
 
 impl Inst {
-    /// fmi2Instantiate with each argument controllable (loggingOn = true: FMI 2.0 logs nothing
-    /// through categories that are off); the instance, if any, and what was logged meanwhile.
+    /// fmi2Instantiate with each argument controllable; the instance, if any, and what was
+    /// logged meanwhile.
     pub fn create(
         api: &Api,
         name: Option<&str>,
         kind: fmi2Type,
         guid: Option<&str>,
         resources: Option<&str>,
-        with_functions: bool,
-        with_logger: bool,
+        given: Callbacks,
     ) -> (Option<Inst>, Vec<Msg>) {
         let sink = Box::<Sink>::default();
         let mut cb = callbacks(&sink);
-        if !with_logger {
+        if given.no_logger {
             cb.logger = None;
         }
         let callbacks = Box::new(cb);
         let cs = |s: Option<&str>| s.map(|s| CString::new(s).unwrap());
         let (name, guid, res) = (cs(name), cs(guid), cs(resources));
         let p = |s: &Option<CString>| s.as_ref().map_or(ptr::null(), |s| s.as_ptr());
-        let functions: *const fmi2CallbackFunctions = if with_functions {
+        let functions: *const fmi2CallbackFunctions = if !given.no_functions {
             &*callbacks
         } else {
             ptr::null()
@@ -49,7 +64,8 @@ impl Inst {
         // SAFETY: every string is NUL-terminated or NULL; the callbacks and the sink are boxed
         // and live as long as the instance.
         let c = unsafe {
-            (api.instantiate.unwrap())(p(&name), kind, p(&guid), p(&res), functions, 0, 1)
+            let logging_on = !given.logging_off as fmi2Boolean;
+            (api.instantiate.unwrap())(p(&name), kind, p(&guid), p(&res), functions, 0, logging_on)
         };
         let msgs = sink.messages.lock().unwrap().clone();
         if c.is_null() {
@@ -73,8 +89,7 @@ impl Inst {
             fmi2Type_fmi2CoSimulation,
             Some(guid),
             resources,
-            true,
-            true,
+            Callbacks::default(),
         ) {
             (Some(i), _) => Ok(i),
             (None, msgs) => Err(msgs.into_iter().map(|m| m.text).collect()),
@@ -85,6 +100,10 @@ impl Inst {
         Self::try_new(api, guid, resources).unwrap_or_else(|m| panic!("instantiate failed: {m:?}"))
     }
 
+    /// The callback struct the instance was given (boxed: its address does not change).
+    pub fn callbacks(&self) -> &fmi2CallbackFunctions {
+        &self._callbacks
+    }
     pub fn messages(&self) -> Vec<Msg> {
         self.sink.messages.lock().unwrap().clone()
     }
@@ -160,8 +179,7 @@ impl Inst {
     }
 
     pub fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
-        // A NaN with a payload no model computes: a value the call did not write shows.
-        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0000); vrs.len()];
+        let mut out = vec![f64::from_bits(UNWRITTEN_BITS); vrs.len()];
         // SAFETY: both arrays hold vrs.len() elements.
         let s = unsafe {
             (self.api.get_real.unwrap())(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())

@@ -28,8 +28,11 @@ pub mod suite;
 pub mod target;
 
 pub use api::{status_name, Api, DISCARD, ERROR, FATAL, OK, WARNING};
-pub use files::{file_uri, temp_dir};
+pub use files::{
+    assert_resource_refused, assert_unchanged, file_uri, instantiate_on, mkfifo, one_line,
+    snapshot, temp_dir,
+};
 pub use fmi2_export;
-pub use inst::Inst;
+pub use inst::{Callbacks, Inst, UNWRITTEN_BITS};
 pub use logger::{Msg, Sink};
 pub use target::{Target, Ty, Var};

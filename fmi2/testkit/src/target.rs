@@ -1,7 +1,7 @@
 //! The FMU under test: its functions, model identifier, GUID and variables.
 
 use crate::api::Api;
-use crate::inst::Inst;
+use crate::inst::{Callbacks, Inst};
 use fmi2_export::model_description::{BaseType, Causality, ScalarVariable, Variability};
 use fmi2_export::sys::fmi2Type_fmi2CoSimulation;
 
@@ -109,8 +109,7 @@ impl Target {
             fmi2Type_fmi2CoSimulation,
             guid,
             resources,
-            true,
-            true,
+            Callbacks::default(),
         );
         inst
     }

@@ -6,9 +6,9 @@ use fmi2_export::model_description::{model_guid, Initial, ModelInfo, ScalarVaria
 use fmi2_export::sys::*;
 use fmi2_export::{Model, ModelError, StepOutcome, Values};
 pub use fmi2_testkit::logger::{callbacks, Msg, Sink};
-use std::ffi::CString;
+pub use fmi2_testkit::{Api, Callbacks, Inst, DISCARD, ERROR, FATAL, OK, UNWRITTEN_BITS, WARNING};
+use std::ops::Deref;
 use std::path::Path;
-use std::ptr;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -234,21 +234,19 @@ pub fn reenter(f: &Fmu, every: bool) -> Arc<Reentry> {
     r
 }
 
-pub const OK: fmi2Status = fmi2Status_fmi2OK;
-pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
-pub const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
-pub const ERROR: fmi2Status = fmi2Status_fmi2Error;
-pub const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
+/// The lag's C functions, for the test kit's instance.
+pub const API: Api = fmi2_testkit::fmi_api!(self);
 
-/// An instance plus its logger sink; frees the instance on drop.
-pub struct Fmu {
-    pub c: fmi2Component,
-    pub sink: Box<Sink>,
-    pub callbacks: Box<fmi2CallbackFunctions>,
+/// A lag instance: the test kit's [`Inst`] over [`API`] (frees the instance on drop), with the
+/// calls these tests add.
+pub struct Fmu(pub Inst);
+
+impl Deref for Fmu {
+    type Target = Inst;
+    fn deref(&self) -> &Inst {
+        &self.0
+    }
 }
-
-// The tests move instances to other threads; the layer serialises calls per instance.
-unsafe impl Send for Fmu {}
 
 impl Fmu {
     pub fn try_new(
@@ -257,28 +255,13 @@ impl Fmu {
         resources: Option<&str>,
         logging_on: bool,
     ) -> (Option<Fmu>, Vec<Msg>) {
-        let sink = Box::<Sink>::default();
-        let callbacks = Box::new(callbacks(&sink));
-        let name = CString::new(name).unwrap();
-        let guid = CString::new(guid).unwrap();
-        let res = resources.map(|r| CString::new(r).unwrap());
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                res.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
-                &*callbacks,
-                0,
-                logging_on as fmi2Boolean,
-            )
+        let given = Callbacks {
+            logging_off: !logging_on,
+            ..Callbacks::default()
         };
-        let msgs = sink.messages.lock().unwrap().clone();
-        if c.is_null() {
-            (None, msgs)
-        } else {
-            (Some(Fmu { c, sink, callbacks }), msgs)
-        }
+        let kind = fmi2Type_fmi2CoSimulation;
+        let (inst, msgs) = Inst::create(&API, Some(name), kind, Some(guid), resources, given);
+        (inst.map(Fmu), msgs)
     }
 
     pub fn new(name: &str) -> Fmu {
@@ -309,66 +292,14 @@ impl Fmu {
         f
     }
 
-    pub fn messages(&self) -> Vec<Msg> {
-        self.sink.messages.lock().unwrap().clone()
-    }
-    /// Texts of the messages logged with `status`.
-    pub fn texts(&self, status: fmi2Status) -> Vec<String> {
-        self.messages()
-            .into_iter()
-            .filter(|m| m.status == status)
-            .map(|m| m.text)
-            .collect()
-    }
     pub fn last_error(&self) -> String {
         self.texts(ERROR).pop().unwrap_or_default()
     }
-
-    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
-        unsafe {
-            fmi2SetupExperiment(
-                self.c,
-                0,
-                0.0,
-                start,
-                stop.is_some() as i32,
-                stop.unwrap_or(0.0),
-            )
-        }
-    }
-    pub fn enter_init(&self) -> fmi2Status {
-        unsafe { fmi2EnterInitializationMode(self.c) }
-    }
-    pub fn exit_init(&self) -> fmi2Status {
-        unsafe { fmi2ExitInitializationMode(self.c) }
-    }
-    pub fn step(&self, t: f64, h: f64) -> fmi2Status {
-        unsafe { fmi2DoStep(self.c, t, h, 1) }
-    }
-    pub fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
-        let mut out = vec![-12345.0; vrs.len()];
-        let s = unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
-    }
     pub fn get_real(&self, vr: u32) -> f64 {
-        let (s, v) = self.get_reals(&[vr]);
-        assert_eq!(s, OK, "fmi2GetReal({vr}): {:?}", self.messages());
-        v[0]
-    }
-    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        assert_eq!(vrs.len(), values.len());
-        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        self.reals(&[vr])[0]
     }
     pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {
         self.set_reals(&[vr], &[x])
-    }
-    pub fn get_integer(&self, vr: u32) -> (fmi2Status, i32) {
-        let mut out = -1;
-        let s = unsafe { fmi2GetInteger(self.c, &vr, 1, &mut out) };
-        (s, out)
-    }
-    pub fn set_integer(&self, vr: u32, x: i32) -> fmi2Status {
-        unsafe { fmi2SetInteger(self.c, &vr, 1, &x) }
     }
     pub fn get_boolean(&self, vr: u32) -> (fmi2Status, fmi2Boolean) {
         let mut out = -1;
@@ -381,49 +312,13 @@ impl Fmu {
     /// All Real values that are readable (every Real of the table), as bits.
     pub fn all_bits(&self) -> Vec<u64> {
         let vrs: Vec<u32> = (0..10).collect();
-        let (s, v) = self.get_reals(&vrs);
-        assert_eq!(s, OK, "{:?}", self.messages());
+        let v = self.reals(&vrs);
         let (si, steps) = self.get_integer(STEPS);
         assert_eq!(si, OK);
         v.iter()
             .map(|x| x.to_bits())
             .chain([steps as u64])
             .collect()
-    }
-    pub fn get_state(&self) -> fmi2FMUstate {
-        let mut s: fmi2FMUstate = ptr::null_mut();
-        assert_eq!(
-            unsafe { fmi2GetFMUstate(self.c, &mut s) },
-            OK,
-            "{:?}",
-            self.messages()
-        );
-        s
-    }
-    pub fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
-        let mut n = 0usize;
-        assert_eq!(
-            unsafe { fmi2SerializedFMUstateSize(self.c, state, &mut n) },
-            OK
-        );
-        let mut b = vec![0u8; n];
-        assert_eq!(
-            unsafe { fmi2SerializeFMUstate(self.c, state, b.as_mut_ptr().cast(), n) },
-            OK
-        );
-        b
-    }
-    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut s: fmi2FMUstate = ptr::null_mut();
-        let st =
-            unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr().cast(), bytes.len(), &mut s) };
-        (st, s)
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { fmi2FreeInstance(self.c) }
     }
 }
 

@@ -57,58 +57,24 @@ fn instantiate_rejects_with_a_logged_reason() {
     let cb = callbacks(&sink);
     let name = CString::new("me").unwrap();
     let guid = CString::new(lag_guid()).unwrap();
-    let me = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2ModelExchange,
-            guid.as_ptr(),
-            ptr::null(),
-            &cb,
-            0,
-            0,
-        )
+    let instantiate = |kind, guid: fmi2String, functions: *const fmi2CallbackFunctions| unsafe {
+        fmi2Instantiate(name.as_ptr(), kind, guid, ptr::null(), functions, 0, 0)
     };
+    let me = instantiate(fmi2Type_fmi2ModelExchange, guid.as_ptr(), &cb);
     assert!(me.is_null());
     assert!(sink.messages.lock().unwrap()[0]
         .text
         .contains("co-simulation only"));
-    let null_guid = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            ptr::null(),
-            ptr::null(),
-            &cb,
-            0,
-            0,
-        )
-    };
-    assert!(null_guid.is_null());
+    let co_simulation = fmi2Type_fmi2CoSimulation;
+    assert!(
+        instantiate(co_simulation, ptr::null(), &cb).is_null(),
+        "NULL GUID"
+    );
     // Without callbacks or logger there is no one to tell, but no crash either.
-    let none = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            ptr::null(),
-            ptr::null(),
-            0,
-            0,
-        )
-    };
+    let none = instantiate(co_simulation, guid.as_ptr(), ptr::null());
     assert!(none.is_null());
     let no_logger = fmi2CallbackFunctions { logger: None, ..cb };
-    let none = unsafe {
-        fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            ptr::null(),
-            &no_logger,
-            0,
-            0,
-        )
-    };
+    let none = instantiate(co_simulation, guid.as_ptr(), &no_logger);
     assert!(none.is_null());
 }
 
@@ -252,7 +218,10 @@ fn unknown_value_references_change_nothing() {
     let f = Fmu::initialized("vr");
     let (s, out) = f.get_reals(&[Y, 99]);
     assert_eq!(s, ERROR);
-    assert_eq!(out, [-12345.0, -12345.0], "nothing written on error");
+    assert!(
+        out.iter().all(|x| x.to_bits() == UNWRITTEN_BITS),
+        "nothing written on error: {out:?}"
+    );
     assert!(f
         .last_error()
         .contains("no Real variable has value reference 99"));
@@ -502,9 +471,6 @@ fn warnings_are_returned_and_logged() {
 fn unsupported_functions_return_error() {
     let f = Fmu::initialized("unsupported");
     let mut x = 0.0;
-    let mut i = 0;
-    let mut st = OK;
-    let mut s = ptr::null();
     let order = 1;
     unsafe {
         assert_eq!(
@@ -521,40 +487,46 @@ fn unsupported_functions_return_error() {
         assert!(f
             .last_error()
             .starts_with("fmi2CancelStep: Illegal call sequence"));
-        // FMI 2.0.4 (4.2.3): a status the FMU cannot provide is fmi2Discard, with the kind named.
-        let discard_naming = |kind: &str| {
-            let t = f.texts(DISCARD);
-            assert!(
-                t.last()
-                    .is_some_and(|m| m.contains(kind) && m.contains("not provided")),
-                "{t:?}"
-            );
-        };
-        assert_eq!(
-            fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
-            DISCARD
+    }
+    // FMI 2.0.4 (4.2.3): a status the FMU cannot provide is fmi2Discard, with the kind named.
+    let (done, pending) = (
+        fmi2StatusKind_fmi2DoStepStatus,
+        fmi2StatusKind_fmi2PendingStatus,
+    );
+    let last = fmi2StatusKind_fmi2LastSuccessfulTime;
+    let (mut st, mut i, mut s, mut x) = (OK, 0, ptr::null(), 0.0);
+    let calls: [(&str, &mut dyn FnMut() -> fmi2Status); 5] = [
+        (
+            "fmi2GetStatus: status kind fmi2DoStepStatus",
+            &mut || unsafe { fmi2GetStatus(f.c, done, &mut st) },
+        ),
+        (
+            "fmi2GetIntegerStatus: status kind fmi2DoStepStatus",
+            &mut || unsafe { fmi2GetIntegerStatus(f.c, done, &mut i) },
+        ),
+        ("fmi2PendingStatus", &mut || unsafe {
+            fmi2GetStringStatus(f.c, pending, &mut s)
+        }),
+        (
+            "fmi2GetRealStatus: status kind fmi2DoStepStatus",
+            &mut || unsafe { fmi2GetRealStatus(f.c, done, &mut x) },
+        ),
+        (
+            "fmi2GetBooleanStatus: status kind fmi2LastSuccessfulTime",
+            &mut || {
+                let mut b = 0;
+                unsafe { fmi2GetBooleanStatus(f.c, last, &mut b) }
+            },
+        ),
+    ];
+    for (kind, call) in calls {
+        assert_eq!(call(), DISCARD, "{kind}");
+        let t = f.texts(DISCARD);
+        assert!(
+            t.last()
+                .is_some_and(|m| m.contains(kind) && m.contains("not provided")),
+            "{t:?}"
         );
-        discard_naming("fmi2GetStatus: status kind fmi2DoStepStatus");
-        assert_eq!(
-            fmi2GetIntegerStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut i),
-            DISCARD
-        );
-        discard_naming("fmi2GetIntegerStatus: status kind fmi2DoStepStatus");
-        assert_eq!(
-            fmi2GetStringStatus(f.c, fmi2StatusKind_fmi2PendingStatus, &mut s),
-            DISCARD
-        );
-        discard_naming("fmi2PendingStatus");
-        assert_eq!(
-            fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut x),
-            DISCARD
-        );
-        discard_naming("fmi2GetRealStatus: status kind fmi2DoStepStatus");
-        assert_eq!(
-            fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut i),
-            DISCARD
-        );
-        discard_naming("fmi2GetBooleanStatus: status kind fmi2LastSuccessfulTime");
     }
     assert_eq!(f.step(0.0, 0.1), OK);
 }

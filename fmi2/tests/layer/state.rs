@@ -96,7 +96,7 @@ fn serialized_state_continues_bit_for_bit_in_another_instance() {
     let expected = drive(&a, 0.3, 10);
 
     let b = Fmu::new("b"); // still Instantiated: the state carries the mode along
-    let (st, sb) = b.deserialize(&bytes);
+    let (st, sb) = b.deserialize_status(&bytes);
     assert_eq!(st, OK, "{:?}", b.messages());
     assert_eq!(unsafe { fmi2SetFMUstate(b.c, sb) }, OK);
     assert_eq!(drive(&b, 0.3, 10), expected);
@@ -121,18 +121,18 @@ fn truncated_corrupted_or_foreign_bytes_are_rejected() {
     drive(&a, 0.0, 3);
     let bytes = a.serialize(a.get_state());
     for n in [0, 1, 8, 12, bytes.len() / 2, bytes.len() - 1] {
-        let (st, s) = a.deserialize(&bytes[..n]);
+        let (st, s) = a.deserialize_status(&bytes[..n]);
         assert_eq!(st, ERROR, "truncated to {n}");
         assert!(s.is_null());
     }
     for i in (0..bytes.len()).step_by(7) {
         let mut c = bytes.clone();
         c[i] = c[i].wrapping_add(1);
-        assert_eq!(a.deserialize(&c).0, ERROR, "byte {i} changed");
+        assert_eq!(a.deserialize_status(&c).0, ERROR, "byte {i} changed");
     }
     let mut v2 = bytes.clone();
     v2[8] = 9;
-    assert_eq!(a.deserialize(&v2).0, ERROR);
+    assert_eq!(a.deserialize_status(&v2).0, ERROR);
     assert!(
         a.last_error().contains("format version 9"),
         "{}",
@@ -150,7 +150,7 @@ fn truncated_corrupted_or_foreign_bytes_are_rejected() {
             fmi2Type_fmi2CoSimulation,
             c"{other}".as_ptr(),
             ptr::null(),
-            &*a.callbacks,
+            a.callbacks(),
             0,
             // loggingOn: errors are logged only when logging is on (FMI 2.0, 2.1.5).
             1,

@@ -10,7 +10,7 @@ pub use call::call;
 pub use null::{call_null, call_on, dead_components};
 
 use crate::api::{status_name, DISCARD, ERROR, OK};
-use crate::inst::Inst;
+use crate::inst::{Callbacks, Inst};
 use crate::logger::Msg;
 use crate::target::{Target, Ty, Var};
 use fmi2_export::model_description::{Causality, Variability};
@@ -324,8 +324,11 @@ fn instantiate(t: &Target, a: &HashMap<String, String>) -> (Outcome, Vec<Msg>) {
         kind,
         guid.as_deref(),
         res.as_deref(),
-        a.get("functions").map(String::as_str) != Some("NULL"),
-        a.get("logger").map(String::as_str) != Some("NULL"),
+        Callbacks {
+            no_functions: a.get("functions").map(String::as_str) == Some("NULL"),
+            no_logger: a.get("logger").map(String::as_str) == Some("NULL"),
+            logging_off: false,
+        },
     );
     let outcome = if inst.is_some() {
         Outcome::Instance

@@ -2,21 +2,15 @@
 //! tunable parameter), fmi2GetReal (outputs, recomputed after the new y), fmi2SetInteger
 //! (injection) and fmi2DoStep, called through the exported C functions of the rlib, counted by
 //! a global allocator (issue #6: "no allocation inside doStep").
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_controller as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_controller);
 
 use controller_model::{ControllerData, Layout};
 use fmi2_testkit::alloc::{allocations, Counting};
 use fmi2_testkit::*;
-use fmu_lib::*;
 use ts_model::runtime::Injection;
+use tsfmu_controller::*;
 
 #[global_allocator]
 static ALLOC: Counting = Counting;

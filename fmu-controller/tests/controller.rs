@@ -1,21 +1,15 @@
 //! The controller FMU through its C functions, in-process (the rlib): call order, bad
 //! arguments, stepping against the runtime bit for bit, FMU states, reset, numerical faults,
 //! tunable parameters, resources.
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_controller as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_controller);
 
 use controller_model::{ControllerData, Layout};
 use fmi2_testkit::*;
-use fmu_lib::*;
 use std::ptr;
 use ts_model::runtime::{Injection, ObserverController};
+use tsfmu_controller::*;
 
 const H: f64 = 1e-3;
 

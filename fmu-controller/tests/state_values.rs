@@ -5,20 +5,14 @@
 //! fmi2SetReal / fmi2SetInteger would check it (finite, within [min, max]) and every time must be
 //! finite: fmi2Error with a message, no state created, no effect. fmi2DoStep refuses a step whose
 //! end time is not finite (start 1.79e308, h = 1e307 gave fmi2OK and t = inf).
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_controller as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_controller);
 
 use controller_model::ControllerData;
 use fmi2_testkit::*;
-use fmu_lib::*;
 use model_description::Kind;
+use tsfmu_controller::*;
 
 fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;

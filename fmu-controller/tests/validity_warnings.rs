@@ -3,22 +3,16 @@
 //! is on) when x_hat leaves the model's region or h exceeds design.json's
 //! report.certificate.validity.h_max; never on the paper's Fig. 1 run; and the steps after a
 //! warning still allocate nothing.
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_controller as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_controller);
 
 use controller_model::{design_json, published_design, ControllerData, Layout};
 use fmi2_testkit::alloc::{allocations, Counting};
 use fmi2_testkit::*;
-use fmu_lib::*;
 use std::ffi::CString;
 use ts_model::TsModel;
+use tsfmu_controller::*;
 
 #[global_allocator]
 static ALLOC: Counting = Counting;
@@ -39,12 +33,15 @@ fn resources(tag: &str, h_max: Option<serde_json::Value>) -> (std::path::PathBuf
     (dir, d.description().unwrap().info.guid)
 }
 
-fn warnings(f: &Inst) -> Vec<String> {
-    f.messages()
-        .into_iter()
-        .filter(|m| m.status == WARNING)
-        .map(|m| m.text)
-        .collect()
+/// Exactly one warning was logged, and it names every one of `words`.
+fn assert_one_warning(f: &Inst, words: &[&str]) {
+    let w = f.texts(WARNING);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        words.iter().all(|x| w[0].contains(x)),
+        "{} lacks {words:?}",
+        w[0]
+    );
 }
 
 #[test]
@@ -56,23 +53,17 @@ fn h_beyond_h_max_warns_once() {
     assert_eq!(f.step(0.0, 0.01), OK, "{:?}", f.messages());
     // h = 0.06 > h_max = 0.05: one warning, then none.
     assert_eq!(f.step(0.01, 0.06), WARNING);
-    let w = warnings(&f);
-    assert_eq!(w.len(), 1, "{w:?}");
-    assert!(
-        w[0].contains("h = 0.06") && w[0].contains("h_max = 0.05") && w[0].contains("once"),
-        "{}",
-        w[0]
-    );
+    assert_one_warning(&f, &["h = 0.06", "h_max = 0.05", "once"]);
     for k in 0..20 {
         let t = 0.07 + k as f64 * 0.06;
         assert_eq!(f.step(t, 0.06), OK, "{:?}", f.messages());
     }
-    assert_eq!(warnings(&f).len(), 1);
+    assert_eq!(f.texts(WARNING).len(), 1);
     // Not again after fmi2Reset: once per instance.
     assert_eq!(f.reset(), OK);
     f.init();
     assert_eq!(f.step(0.0, 0.06), OK, "{:?}", f.messages());
-    assert_eq!(warnings(&f).len(), 1);
+    assert_eq!(f.texts(WARNING).len(), 1);
 }
 
 #[test]
@@ -89,7 +80,7 @@ fn no_h_warning_without_h_max() {
         for k in 0..5 {
             assert_eq!(f.step(k as f64 * 0.5, 0.5), OK, "{tag}: {:?}", f.messages());
         }
-        assert!(warnings(&f).is_empty(), "{tag}");
+        assert!(f.texts(WARNING).is_empty(), "{tag}");
     }
     // The embedded paper default (no resources) has no certificate either.
     let d = ControllerData::paper_default();
@@ -129,13 +120,7 @@ fn x_hat_leaving_the_region_warns_once() {
         .enumerate()
         .all(|(k, s)| *s == if k == first { WARNING } else { OK }));
     eprintln!("x_hat2 left [-2, 2] after {} steps of 1 ms", first + 1);
-    let w = warnings(&f);
-    assert_eq!(w.len(), 1, "{w:?}");
-    assert!(
-        w[0].contains("x_hat[2]") && w[0].contains("[-2, 2]") && w[0].contains("region"),
-        "{}",
-        w[0]
-    );
+    assert_one_warning(&f, &["x_hat[2]", "[-2, 2]", "region"]);
     // Still outside (and back and out again): no second warning, and no allocation.
     let n = allocations(|| {
         for k in 0..1000 {
@@ -148,7 +133,7 @@ fn x_hat_leaving_the_region_warns_once() {
         }
     });
     assert_eq!(n, 0, "heap allocations in the steps after the warning");
-    assert_eq!(warnings(&f).len(), 1);
+    assert_eq!(f.texts(WARNING).len(), 1);
 }
 
 #[test]
@@ -199,5 +184,5 @@ fn fig1_run_does_not_warn() {
     }
     eprintln!("Fig. 1: max |x_hat_i| = {max_abs:?}");
     assert!(max_abs.iter().all(|v| *v < 2.0), "{max_abs:?}");
-    assert!(warnings(&f).is_empty());
+    assert!(f.texts(WARNING).is_empty());
 }

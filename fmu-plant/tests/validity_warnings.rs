@@ -1,14 +1,8 @@
 //! Issue 9, item 4: the plant FMU warns once per instance (fmi2DoStep returns fmi2Warning, the
 //! message is logged under logStatusWarning) when x leaves the model's region; not on Fig. 1.
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_plant as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_plant);
 
 use fmi2_testkit::*;
 use plant_model::{describe, PlantData};
@@ -16,14 +10,6 @@ use ts_model::runtime::closed_loop::published_gains;
 use ts_model::runtime::ObserverController;
 
 const H: f64 = 1e-3;
-
-fn warnings(f: &Inst) -> Vec<String> {
-    f.messages()
-        .into_iter()
-        .filter(|m| m.status == WARNING)
-        .map(|m| m.text)
-        .collect()
-}
 
 #[test]
 fn fig1_run_does_not_warn() {
@@ -52,5 +38,5 @@ fn fig1_run_does_not_warn() {
     }
     eprintln!("Fig. 1: max |x_i| = {max_abs:?}");
     assert!(max_abs.iter().all(|v| *v < 2.0), "{max_abs:?}");
-    assert!(warnings(&f).is_empty());
+    assert!(f.texts(WARNING).is_empty());
 }

@@ -73,20 +73,16 @@ fn variables_parse_back_with_their_attributes() {
 fn model_structure_has_one_based_indices_and_dependencies() {
     let (_, md) = rendered();
     let s = &md.model_structure;
-    let outputs: Vec<(u32, Vec<u32>)> = s
-        .outputs
-        .unknowns
-        .iter()
-        .map(|u| (u.index, u.dependencies.clone()))
-        .collect();
+    let pairs = |unknowns: &[schema::Fmi2VariableDependency]| -> Vec<(u32, Vec<u32>)> {
+        unknowns
+            .iter()
+            .map(|u| (u.index, u.dependencies.clone()))
+            .collect()
+    };
+    let outputs = pairs(&s.outputs.unknowns);
     // y (index 2) depends on nothing, v (5) on u (1), saturated (8) has no dependencies attribute.
     assert_eq!(outputs, [(2, vec![]), (5, vec![1]), (8, vec![])]);
-    let initial: Vec<(u32, Vec<u32>)> = s
-        .initial_unknowns
-        .unknowns
-        .iter()
-        .map(|u| (u.index, u.dependencies.clone()))
-        .collect();
+    let initial = pairs(&s.initial_unknowns.unknowns);
     // Outputs with initial calculated (y, v) and the calculated parameter gain; not the exact output.
     assert_eq!(initial, [(2, vec![3]), (5, vec![]), (6, vec![4])]);
 }
@@ -280,35 +276,30 @@ fn illegal_triples_are_rejected() {
 #[test]
 fn start_values_required_and_forbidden_where_the_spec_says() {
     let i = ModelInfo::new("m", "m");
-    for v in [
-        ScalarVariable::real("u", 0).input(),
-        ScalarVariable::real("p", 0).parameter(),
-        ScalarVariable::real("x", 0).initial(Initial::Approx),
-        ScalarVariable::real("k", 0).variability(Variability::Constant),
+    // (variable, true: a start value is required and missing; false: one is given but forbidden)
+    for (v, missing) in [
+        (ScalarVariable::real("u", 0).input(), true),
+        (ScalarVariable::real("p", 0).parameter(), true),
+        (ScalarVariable::real("x", 0).initial(Initial::Approx), true),
+        (
+            ScalarVariable::real("k", 0).variability(Variability::Constant),
+            true,
+        ),
+        (ScalarVariable::real("y", 0).output().start(1.0), false),
+        (
+            ScalarVariable::real("t", 0)
+                .causality(Causality::Independent)
+                .start(0.0),
+            false,
+        ),
     ] {
-        assert!(
-            matches!(
-                problems(&i, std::slice::from_ref(&v)).as_slice(),
-                [Problem::MissingStart { .. }]
-            ),
-            "{}",
-            v.name
-        );
-    }
-    for v in [
-        ScalarVariable::real("y", 0).output().start(1.0),
-        ScalarVariable::real("t", 0)
-            .causality(Causality::Independent)
-            .start(0.0),
-    ] {
-        assert!(
-            matches!(
-                problems(&i, std::slice::from_ref(&v)).as_slice(),
-                [Problem::UnexpectedStart { .. }]
-            ),
-            "{}",
-            v.name
-        );
+        let found = problems(&i, std::slice::from_ref(&v));
+        let expected = match found.as_slice() {
+            [Problem::MissingStart { .. }] => missing,
+            [Problem::UnexpectedStart { .. }] => !missing,
+            _ => false,
+        };
+        assert!(expected, "{}: {found:?}", v.name);
     }
 }
 

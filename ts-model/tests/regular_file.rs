@@ -4,6 +4,7 @@
 //! fails instead of hanging the suite.
 #![cfg(unix)]
 
+use fmi2_testkit::mkfifo;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -16,14 +17,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn mkfifo(p: &Path) {
-    let st = std::process::Command::new("mkfifo")
-        .arg(p)
-        .status()
-        .unwrap();
-    assert!(st.success(), "mkfifo {}", p.display());
 }
 
 /// Runs `f` on another thread; fails (without waiting further) if it takes longer than LIMIT.

@@ -1,18 +1,18 @@
 //! The per-step functions run inside fmi2DoStep: they must not touch the heap.
 
-mod runtime_common;
 use fmi2_testkit::alloc::{allocations, Counting};
-use runtime_common::*;
+use ts_model::runtime::closed_loop::published_gains;
 use ts_model::runtime::{Injection, ObserverController, Plant};
+use ts_model::TsModel;
 
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
 #[test]
 fn steps_control_and_prepare_do_not_allocate() {
-    let model = paper();
+    let model = TsModel::paper();
     let mut plant = Plant::new(&model).unwrap();
-    let mut oc = ObserverController::new(&model, &published(&model)).unwrap();
+    let mut oc = ObserverController::new(&model, &published_gains(&model).unwrap()).unwrap();
     let (mut x, mut x_hat, mut y, mut u) = ([1.0, 0.5], [0.0, 0.0], [0.0], [0.0]);
     let n = allocations(|| {
         for injection in Injection::ALL {
@@ -32,7 +32,7 @@ fn steps_control_and_prepare_do_not_allocate() {
             assert!(oc.control(&y, &[f64::NAN, 0.0], &mut u).is_err());
         }
     });
-    assert!(norm(&x) < 1.0, "the loop ran: x = {x:?}");
+    assert!(x[0].hypot(x[1]) < 1.0, "the loop ran: x = {x:?}");
     assert_eq!(n, 0, "heap allocations in the step functions");
     // The counter works.
     assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))) >= 1);

@@ -1,7 +1,6 @@
 //! The paper's closed loop (59) + (31) + (34) under a 1 ms zero-order-hold master.
 
-mod runtime_common;
-use runtime_common::*;
+use crate::common::*;
 use ts_model::runtime::closed_loop::{simulate, SimOptions, Trajectory};
 use ts_model::runtime::Injection;
 

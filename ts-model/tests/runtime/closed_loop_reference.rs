@@ -3,14 +3,13 @@
 //! (31) (matrix exponentials between switching times located by brentq), with the same 1 ms
 //! zero-order hold. Its own error is ~1e-11, so the differences measured here are ours.
 //!
-//! Tolerances: the plant's RK4 at dt = 1e-4 contributes ~1e-13 (tests/runtime_plant.rs); the
+//! Tolerances: the plant's RK4 at dt = 1e-4 contributes ~1e-13 (runtime/plant.rs); the
 //! observer's schemes are first order in their sub-step dt (explicit predictor for the linear
 //! part), err ~ c dt. Measured c: 1.2 for x_hat, 0.32 for x (published gains). Asserted: at
 //! dt = 1e-5, max |x_hat - ref| < 3 dt and max |x - ref| < 1 dt, and the error ratio between
 //! dt = 1e-4 and 1e-5 in [7, 13] (first order: 10).
 
-mod runtime_common;
-use runtime_common::*;
+use crate::common::*;
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;

@@ -1,5 +1,4 @@
 //! Shared by the runtime tests: the paper's model and gain sets.
-#![allow(dead_code)]
 
 use nalgebra::{DMatrix, Matrix2};
 use ts_model::design_file::{ControllerGains, GainSource};

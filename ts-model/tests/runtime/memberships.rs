@@ -2,8 +2,7 @@
 //! psi (3), the closed loop) takes m_i = clamp(h_i(z), 0, 1), h_i = m_i / sum_j m_j (1/s if the
 //! sum is 0), through the one function `ts_model::model::normalize_memberships`.
 
-mod runtime_common;
-use runtime_common::*;
+use crate::common::*;
 use ts_model::design_file::{ControllerGains, GainSource};
 use ts_model::model::normalize_memberships;
 use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};

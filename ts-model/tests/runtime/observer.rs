@@ -1,8 +1,7 @@
 //! Observer (31)/(19) and controller (34): formulas, the implicit inclusion, parameters, errors.
 
-mod runtime_common;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
-use runtime_common::*;
 use ts_model::design_file::{ControllerGains, GainSource};
 use ts_model::runtime::{Injection, ObserverController, ParamError, StepError};
 use ts_model::TsModel;

@@ -1,7 +1,6 @@
 //! Plant (1) of the paper: right-hand side (59), parameters, RK4 order, errors.
 
-mod runtime_common;
-use runtime_common::*;
+use crate::common::*;
 use ts_model::runtime::{Plant, PlantError, StepError};
 
 /// (59) with xi = c x2, written out by hand.

@@ -110,8 +110,8 @@ def test_controller_alone_with_constant_y(exported):
 
     # (34) at every sample, with the premise z = y.
     assert np.abs(res["u[1]"] - (-(xh @ Kz))).max() < 1e-12
-    # The observer's first-order sub-steps: error ~ dt (tests/closed_loop_reference.rs measured
-    # 1.2 dt on the closed loop).
+    # The observer's first-order sub-steps: error ~ dt
+    # (ts-model/tests/runtime/closed_loop_reference.rs measured 1.2 dt on the closed loop).
     assert np.abs(xh - ref).max() < 3 * dt, np.abs(xh - ref).max()
     # Sliding: y_hat reaches y within 0.1 s (|e| / (alpha - |sigma|) ~ 0.05 s) and stays there.
     assert stats["reach"] == 1 and stats["exit"] == 0, stats

@@ -420,24 +420,21 @@ def cycles(edges):
 # --- the rules ------------------------------------------------------------------------------------
 
 
+def occurrences(paths, pattern, what):
+    """`path:line: what` for every match of `pattern` in the code (comments, strings blanked)."""
+    return [f"{p}:{line_of(code(p), m.start())}: {what}"
+            for p in paths for m in re.finditer(pattern, code(p))]
+
+
 def test_no_path_attribute():
-    bad = []
-    for p in rust_files():
-        text = code(p)
-        for m in re.finditer(r"#!?\[\s*path\s*=", text):
-            bad.append(f"{p}:{line_of(text, m.start())}: #[path = ...]")
+    bad = occurrences(rust_files(), r"#!?\[\s*path\s*=", "#[path = ...]")
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="still open (issue 11): design/tests/common/mod.rs, design/tests/sampled.rs, ts-model/tests/runtime_common/mod.rs")
 def test_allow_dead_code_only_in_the_test_kit():
-    bad = []
-    for p in rust_files():
-        if p.startswith("fmi2/testkit/"):
-            continue
-        text = code(p)
-        for m in re.finditer(r"#!?\[\s*allow\s*\([^)]*\bdead_code\b", text):
-            bad.append(f"{p}:{line_of(text, m.start())}: allow(dead_code) outside fmi2/testkit/")
+    outside = [p for p in rust_files() if not p.startswith("fmi2/testkit/")]
+    bad = occurrences(outside, r"#!?\[\s*allow\s*\([^)]*\bdead_code\b",
+                      "allow(dead_code) outside fmi2/testkit/")
     assert not bad, "\n".join(bad)
 
 

@@ -136,9 +136,11 @@ def vec(text, n=None):
     return v
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--h", type=float, default=1e-3, help="communication step")
+def parse_loop_arguments(doc, step, step_help):
+    """The command line of both references: the step flag `step` (default 1e-3), horizon, gains
+    (63)-(64), xi = c x2, start, output. Returns the arguments and their `loop_gains`."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument(step, type=float, default=1e-3, help=step_help)
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--g1", default="1.5,11.5")
     ap.add_argument("--g2", default="0,1")
@@ -151,12 +153,20 @@ def main():
     ap.add_argument("--xhat0", default="0,0")
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
+    return a, loop_gains(a)
 
+
+def loop_gains(a):
+    """G1, G2, K1, K2 and the injection gain m = alpha ||P21|| P21^-1 (n_y = 1) of the arguments."""
     G1, G2 = vec(a.g1, 2), vec(a.g2, 2)
     K1, K2 = vec(a.k1, 2), vec(a.k2, 2)
     if a.p21 <= 0:
         sys.exit("P21 must be > 0")
-    m = a.alpha * abs(a.p21) / a.p21  # alpha ||P21|| P21^-1, n_y = 1
+    return G1, G2, K1, K2, a.alpha * abs(a.p21) / a.p21
+
+
+def main():
+    a, (G1, G2, K1, K2, m) = parse_loop_arguments(__doc__, "--h", "communication step")
     x, xh = vec(a.x0, 2), vec(a.xhat0, 2)
     steps = int(np.ceil(a.t_end / a.h - 1e-9))
     stats = {"slide": 0, "reach": 0, "exit": 0}

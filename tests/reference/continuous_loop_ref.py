@@ -11,7 +11,6 @@ sliding when |nu| reaches m; the run reports how often).
 
 Output: CSV t,x1,x2,x1_hat,x2_hat,u at t = k * --h-out.
 """
-import argparse
 import os
 import sys
 
@@ -19,29 +18,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from closed_loop_ref import A1, A2, B1, B2, C, h1, plant_rhs, vec  # noqa: E402
+from closed_loop_ref import (  # noqa: E402
+    A1, A2, B1, B2, C, h1, parse_loop_arguments, plant_rhs, vec,
+)
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--h-out", type=float, default=1e-3, help="output grid")
-    ap.add_argument("--t-end", type=float, default=10.0)
-    ap.add_argument("--g1", default="1.5,11.5")
-    ap.add_argument("--g2", default="0,1")
-    ap.add_argument("--k1", default="3.21,9.20")
-    ap.add_argument("--k2", default="1.87,6.23")
-    ap.add_argument("--alpha", type=float, default=16.0)
-    ap.add_argument("--p21", type=float, default=1.0)
-    ap.add_argument("--c", type=float, default=0.5, help="xi = c x2")
-    ap.add_argument("--x0", default="1,0.5")
-    ap.add_argument("--xhat0", default="0,0")
-    ap.add_argument("--out", required=True)
-    a = ap.parse_args()
-
-    G1, G2 = vec(a.g1, 2), vec(a.g2, 2)
-    K1, K2 = vec(a.k1, 2), vec(a.k2, 2)
+    a, (G1, G2, K1, K2, m) = parse_loop_arguments(__doc__, "--h-out", "output grid")
     assert abs(C @ G2 - 1.0) < 1e-12, "C G2 must be 1"
-    m = a.alpha * abs(a.p21) / a.p21
     P = np.eye(2) - np.outer(G2, C)
 
     def parts(s):

@@ -4,7 +4,7 @@
 //! .fmu, design.json, CSV or PNG, no temporary file); a failed export keeps the previous FMUs
 //! byte for byte.
 
-use std::collections::BTreeMap;
+use fmi2_testkit::{assert_unchanged, one_line, snapshot};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,28 +18,7 @@ fn tsfmu() -> Command {
 
 /// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tsfmu-cli-errors-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Every file under `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                out.insert(p.clone(), Vec::new());
-                todo.push(p);
-            } else {
-                out.insert(p.clone(), fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
+    fmi2_testkit::temp_dir(&format!("cli-errors-{name}"))
 }
 
 /// Runs `tsfmu args` in `dir`; asserts a failure with one error line containing every `want`
@@ -48,31 +27,10 @@ fn fails(dir: &Path, args: &[&str], want: &[&str]) -> String {
     let before = snapshot(dir);
     let out = tsfmu().current_dir(dir).args(args).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "tsfmu {args:?} succeeded:\n{stderr}");
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(
-        lines.len(),
-        1,
-        "tsfmu {args:?}: want one error line, got:\n{stderr}"
-    );
-    let line = lines[0].to_string();
-    assert!(line.starts_with("tsfmu: error: "), "{line}");
-    for w in want {
-        assert!(
-            line.contains(w),
-            "tsfmu {args:?}: {line:?} does not mention {w:?}"
-        );
-    }
-    let after = snapshot(dir);
-    let added: Vec<_> = after.keys().filter(|k| !before.contains_key(*k)).collect();
-    assert!(added.is_empty(), "tsfmu {args:?} left {added:?}");
-    for (p, b) in &before {
-        assert!(
-            after.get(p) == Some(b),
-            "tsfmu {args:?} changed or removed {}",
-            p.display()
-        );
-    }
+    let what = format!("tsfmu {args:?}");
+    assert!(!out.status.success(), "{what} succeeded:\n{stderr}");
+    let line = one_line(&stderr, "tsfmu: error: ", want, &what);
+    assert_unchanged(dir, &before, &what);
     line
 }
 

@@ -4,7 +4,7 @@
 //! --step 0` wrote four files before it refused the step). Every run has a timeout, so that a
 //! regression fails instead of hanging the suite.
 
-use std::collections::BTreeMap;
+use fmi2_testkit::{assert_unchanged, one_line, snapshot};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -13,32 +13,9 @@ use std::time::{Duration, Instant};
 const PAPER: &str = include_str!("../examples/paper.toml");
 const LIMIT: Duration = Duration::from_secs(60);
 
+/// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tsfmu-cli-sets-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let e = e.unwrap();
-            let p = e.path();
-            let t = e.file_type().unwrap();
-            if t.is_dir() {
-                out.insert(p.clone(), b"<dir>".to_vec());
-                todo.push(p);
-            } else if t.is_file() {
-                out.insert(p.clone(), fs::read(&p).unwrap());
-            } else {
-                out.insert(p.clone(), b"<special>".to_vec());
-            }
-        }
-    }
-    out
+    fmi2_testkit::temp_dir(&format!("cli-sets-{name}"))
 }
 
 /// `tsfmu args` in `dir`, killed after LIMIT: (success, stderr).
@@ -77,31 +54,11 @@ fn run(dir: &Path, args: &[&str]) -> (bool, String) {
 fn fails(dir: &Path, args: &[&str], want: &[&str]) -> String {
     let before = snapshot(dir);
     let (ok, err) = run(dir, args);
-    assert!(!ok, "tsfmu {args:?} succeeded:\n{err}");
-    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(
-        lines.len(),
-        1,
-        "tsfmu {args:?}: want one error line, got:\n{err}"
-    );
-    assert!(lines[0].starts_with("tsfmu: error: "), "{err}");
-    for w in want {
-        assert!(
-            lines[0].contains(w),
-            "tsfmu {args:?}: {err:?} does not mention {w:?}"
-        );
-    }
-    let after = snapshot(dir);
-    let added: Vec<_> = after.keys().filter(|k| !before.contains_key(*k)).collect();
-    assert!(added.is_empty(), "tsfmu {args:?} left {added:?}");
-    for (p, b) in &before {
-        assert!(
-            after.get(p) == Some(b),
-            "tsfmu {args:?} changed {}",
-            p.display()
-        );
-    }
-    lines[0].to_string()
+    let what = format!("tsfmu {args:?}");
+    assert!(!ok, "{what} succeeded:\n{err}");
+    let line = one_line(&err, "tsfmu: error: ", want, &what);
+    assert_unchanged(dir, &before, &what);
+    line
 }
 
 fn ok(dir: &Path, args: &[&str]) {
@@ -113,11 +70,7 @@ fn ok(dir: &Path, args: &[&str]) {
 #[test]
 fn fifo_model_and_design_files_are_refused_at_once() {
     let d = scratch("fifo");
-    let st = Command::new("mkfifo")
-        .arg(d.join("m.toml"))
-        .status()
-        .unwrap();
-    assert!(st.success());
+    fmi2_testkit::mkfifo(&d.join("m.toml"));
     fails(
         &d,
         &["design", "m.toml", "--out", "design.json"],

@@ -12,11 +12,9 @@ fn tsfmu() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tsfmu"))
 }
 
+/// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tsfmu-symbols-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    fmi2_testkit::temp_dir(&format!("symbols-{name}"))
 }
 
 /// `tsfmu export --out dir` (the paper example).

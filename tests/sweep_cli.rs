@@ -10,11 +10,9 @@ fn tsfmu() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tsfmu"))
 }
 
+/// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tsfmu-sweep-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
+    fmi2_testkit::temp_dir(&format!("sweep-{name}"))
 }
 
 /// The files under `dir` (none if it does not exist).

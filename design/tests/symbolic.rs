@@ -1,19 +1,11 @@
 //! The symbolic proof that psi (3) = 0 for exact (sector-nonlinearity) TS models, and what it
 //! must refuse to prove.
 
+mod variant;
+
 use ts_design::symbolic::analyse;
 use ts_model::file::parse_model;
-use ts_model::TsModel;
-
-fn paper_with(from: &str, to: &str) -> TsModel {
-    let text = ts_model::PAPER_EXAMPLE_TOML.replace(from, to);
-    assert_ne!(
-        text,
-        ts_model::PAPER_EXAMPLE_TOML,
-        "{from} not in the paper example"
-    );
-    parse_model(&text, "paper-variant.toml").unwrap()
-}
+use variant::paper_with;
 
 #[test]
 fn the_examples_are_exact_and_their_xi_is_linear() {

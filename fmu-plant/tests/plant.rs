@@ -234,15 +234,7 @@ fn alone_it_integrates_while_finite_and_an_overflow_terminates() {
     let x = f.reals(&[l.x, l.x + 1]);
     let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
     assert!(norm.is_finite() && norm > 1e20, "||x(10)|| = {norm:e}");
-    let mut term = -1;
-    let s = unsafe {
-        fmi2GetBooleanStatus(
-            f.c,
-            fmi2_export::sys::fmi2StatusKind_fmi2Terminated,
-            &mut term,
-        )
-    };
-    assert_eq!((s, term), (OK, 0), "not terminated after fmi2OK steps");
+    assert_eq!(f.terminated(), (OK, 0), "not terminated after fmi2OK steps");
 
     assert_eq!(f.set_reals(&[l.u], &[f64::MAX]), OK);
     assert_eq!(f.step(t, H), DISCARD);
@@ -251,14 +243,11 @@ fn alone_it_integrates_while_finite_and_an_overflow_terminates() {
         "{}",
         f.last_message()
     );
-    let s = unsafe {
-        fmi2GetBooleanStatus(
-            f.c,
-            fmi2_export::sys::fmi2StatusKind_fmi2Terminated,
-            &mut term,
-        )
-    };
-    assert_eq!((s, term), (OK, 1), "an overflow cannot be stepped on from");
+    assert_eq!(
+        f.terminated(),
+        (OK, 1),
+        "an overflow cannot be stepped on from"
+    );
     assert_eq!(f.reals(&[l.x, l.x + 1]), x, "x kept its last finite value");
     assert_eq!(f.terminate(), OK);
 }

@@ -335,26 +335,16 @@ fn duplicates_units_ranges_and_dependencies() {
     with_rad
         .units
         .push(model_description::Unit::new("rad").with_display("deg", 57.3, 0.0));
-    let p = problems(
-        &with_rad,
-        &[ScalarVariable::real("x", 0)
-            .parameter()
-            .start(1.0)
-            .unit("rad")
-            .display_unit("rpm")],
-    );
+    let in_rad_shown_as = |display: &str| {
+        let x = ScalarVariable::real("x", 0).parameter().start(1.0);
+        problems(&with_rad, &[x.unit("rad").display_unit(display)])
+    };
+    let p = in_rad_shown_as("rpm");
     assert!(
         matches!(p.as_slice(), [Problem::UndefinedDisplayUnit { display, .. }] if display == "rpm"),
         "{p:?}"
     );
-    let p = problems(
-        &with_rad,
-        &[ScalarVariable::real("x", 0)
-            .parameter()
-            .start(1.0)
-            .unit("rad")
-            .display_unit("deg")],
-    );
+    let p = in_rad_shown_as("deg");
     assert!(p.is_empty(), "{p:?}");
     let p = problems(
         &i,

@@ -229,6 +229,16 @@ impl Inst {
         (s, t)
     }
 
+    /// fmi2GetBooleanStatus(fmi2Terminated): the status and the value.
+    pub fn terminated(&self) -> (fmi2Status, fmi2Boolean) {
+        let mut b = -1;
+        // SAFETY: a valid out-pointer.
+        let s = unsafe {
+            (self.api.get_boolean_status.unwrap())(self.c, fmi2StatusKind_fmi2Terminated, &mut b)
+        };
+        (s, b)
+    }
+
     pub fn get_state(&self) -> fmi2FMUstate {
         let mut st: fmi2FMUstate = ptr::null_mut();
         // SAFETY: a valid out-pointer holding NULL (a new state).

@@ -129,12 +129,7 @@ fn illegal_call_sequences_return_error_and_log_the_function() {
         .starts_with("fmi2SetReal: Illegal call sequence"));
     // Reading after termination is allowed.
     assert!(f.get_reals(&[Y]).0 == OK);
-    let mut terminated = 0;
-    assert_eq!(
-        unsafe { fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut terminated) },
-        OK
-    );
-    assert_eq!(terminated, 0);
+    assert_eq!(f.terminated(), (OK, 0));
 }
 
 /// Components are checked against the registry of live instances before anything is read:
@@ -418,12 +413,7 @@ fn discard_leaves_step_failed_with_last_successful_time() {
         OK
     );
     assert_eq!(t, 0.1);
-    let mut term = -1;
-    assert_eq!(
-        unsafe { fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term) },
-        OK
-    );
-    assert_eq!(term, 0);
+    assert_eq!(f.terminated(), (OK, 0));
     assert_eq!(
         f.get_real(Y),
         y_before,

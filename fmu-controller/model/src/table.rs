@@ -176,7 +176,7 @@ fn measured_outputs(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let (ny, ys) = (l.ny, &model.output_names);
     for j in 0..ny {
         v.push(
-            model.units.apply(ScalarVariable::real(vy(j), l.y + j as u32), &ys[j])
+            with_unit(model, vy(j), l.y + j as u32, &ys[j])
                 .input()
                 .start(0.0)
                 .describe(format!(
@@ -209,12 +209,7 @@ fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             init.extend((0..nx).map(|i| k_name(r, k, i)));
         }
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32),
-                    &us[k],
-                )
+            with_unit(model, vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .output()
                 .depends_on(&premise_y.iter().map(|&j| vy(j)).collect::<Vec<_>>())
                 .initially_depends_on(&init)
@@ -235,28 +230,23 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for i in 0..nx {
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("x_hat", i + 1), l.x_hat + i as u32),
-                    &xs[i],
-                )
-                .output()
-                .depends_on::<&str>(&[])
-                .initially_depends_on(&[vx0(i)])
-                .describe(format!("observer (31) estimate of state {}", xs[i])),
+            with_unit(
+                model,
+                vector_name("x_hat", i + 1),
+                l.x_hat + i as u32,
+                &xs[i],
+            )
+            .output()
+            .depends_on::<&str>(&[])
+            .initially_depends_on(&[vx0(i)])
+            .describe(format!("observer (31) estimate of state {}", xs[i])),
         );
     }
     for j in 0..ny {
         let mut init = vec![vy(j)];
         init.extend(all_x0.iter().cloned());
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("e_y", j + 1), l.e_y + j as u32),
-                    &ys[j],
-                )
+            with_unit(model, vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
                 .output()
                 .depends_on(&[vy(j)])
                 .initially_depends_on(&init)
@@ -380,9 +370,7 @@ fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let xs = &model.state_names;
     for i in 0..nx {
         v.push(
-            model
-                .units
-                .apply(ScalarVariable::real(vx0(i), l.x_hat0 + i as u32), &xs[i])
+            with_unit(model, vx0(i), l.x_hat0 + i as u32, &xs[i])
                 .parameter()
                 .start(0.0)
                 .describe(format!("initial observer estimate of state {}", xs[i])),
@@ -458,4 +446,9 @@ pub fn guid(
     design_json: &[u8],
 ) -> Result<String, ValidationErrors> {
     model_guid(info, vars, &[model_toml.as_bytes(), design_json])
+}
+
+/// The Real `name` at `vr` with the unit the model file gives `quantity`.
+fn with_unit(model: &TsModel, name: String, vr: u32, quantity: &str) -> ScalarVariable {
+    model.units.apply(ScalarVariable::real(name, vr), quantity)
 }

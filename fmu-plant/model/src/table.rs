@@ -138,12 +138,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("u", k + 1), l.u + k as u32),
-                    &us[k],
-                )
+            with_unit(model, vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .input()
                 .start(0.0)
                 .describe(format!("plant input {} (held over each step)", us[k])),
@@ -155,12 +150,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             .map(|i| x0_names[i].clone())
             .collect();
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("y", j + 1), l.y + j as u32),
-                    &ys[j],
-                )
+            with_unit(model, vector_name("y", j + 1), l.y + j as u32, &ys[j])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&row)
@@ -176,12 +166,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for i in 0..l.nx {
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(vector_name("x", i + 1), l.x + i as u32),
-                    &xs[i],
-                )
+            with_unit(model, vector_name("x", i + 1), l.x + i as u32, &xs[i])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&[x0_names[i].clone()])
@@ -190,12 +175,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     }
     for i in 0..l.nx {
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(x0_names[i].clone(), l.x0 + i as u32),
-                    &xs[i],
-                )
+            with_unit(model, x0_names[i].clone(), l.x0 + i as u32, &xs[i])
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -224,12 +204,7 @@ fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVari
             format!("used in {}", used.join("; "))
         };
         v.push(
-            model
-                .units
-                .apply(
-                    ScalarVariable::real(name.clone(), l.params + n as u32),
-                    name,
-                )
+            with_unit(model, name.clone(), l.params + n as u32, name)
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(
@@ -269,4 +244,9 @@ pub fn guid(
     model_toml: &str,
 ) -> Result<String, ValidationErrors> {
     model_guid(info, vars, &[model_toml.as_bytes()])
+}
+
+/// The Real `name` at `vr` with the unit the model file gives `quantity`.
+fn with_unit(model: &TsModel, name: String, vr: u32, quantity: &str) -> ScalarVariable {
+    model.units.apply(ScalarVariable::real(name, vr), quantity)
 }

@@ -9,11 +9,9 @@ use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+/// A fresh folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tsfmu-cli-rel-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
+    fmi2_testkit::temp_dir(&format!("cli-rel-{name}"))
 }
 
 fn tsfmu(dir: &Path, args: &[&str]) -> Command {
@@ -35,6 +33,19 @@ fn fmus() -> &'static Path {
         assert!(o.status.success(), "{}", text(&o.stderr));
         d
     })
+}
+
+/// The exported paper FMUs: (controller.fmu, plant.fmu).
+fn paper_fmus() -> (PathBuf, PathBuf) {
+    let f = fmus();
+    (f.join("controller.fmu"), f.join("plant.fmu"))
+}
+
+/// `tsfmu simulate A B` in `dir`.
+fn simulate(dir: &Path, a: &Path, b: &Path) -> Command {
+    let mut c = tsfmu(dir, &["simulate"]);
+    c.arg(a).arg(b);
+    c
 }
 
 fn names(dir: &Path) -> Vec<String> {
@@ -62,27 +73,12 @@ fn one_error_line(o: &Output, want: &[&str]) -> String {
 #[test]
 fn a_short_run_streams_the_same_csv_as_the_in_memory_path() {
     let d = scratch("csv-same");
-    let f = fmus();
-    let (c, p) = (f.join("controller.fmu"), f.join("plant.fmu"));
-    let o = tsfmu(
-        &d,
-        &[
-            "simulate",
-            c.to_str().unwrap(),
-            p.to_str().unwrap(),
-            "--stop",
-            "0.7",
-            "--set-controller",
-            "alpha=18",
-            "--csv",
-            "run.csv",
-            "--png",
-            "run.png",
-            "--quiet",
-        ],
-    )
-    .output()
-    .unwrap();
+    let (c, p) = paper_fmus();
+    let o = simulate(&d, &c, &p)
+        .args(["--stop", "0.7", "--set-controller", "alpha=18"])
+        .args(["--csv", "run.csv", "--png", "run.png", "--quiet"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o.stderr));
     let opts = tsfmu::cosim::SimOptions {
         stop: 0.7,
@@ -158,10 +154,9 @@ fn ten_million_steps_run_in_bounded_memory() {
 #[test]
 fn what_cannot_be_represented_is_refused_in_one_line() {
     let d = scratch("grid");
-    let f = fmus();
-    let (c, p) = (f.join("controller.fmu"), f.join("plant.fmu"));
+    let (c, p) = paper_fmus();
     let run = |step: &str, stop: &str| {
-        tsfmu(&d, &["simulate", c.to_str().unwrap(), p.to_str().unwrap()])
+        simulate(&d, &c, &p)
             .args(["--step", step, "--stop", stop, "--quiet"])
             .output()
             .unwrap()
@@ -178,9 +173,8 @@ fn what_cannot_be_represented_is_refused_in_one_line() {
 #[test]
 fn swapped_fmus_are_refused_with_the_names_that_do_not_connect() {
     let d = scratch("swapped");
-    let f = fmus();
-    let (c, p) = (f.join("controller.fmu"), f.join("plant.fmu"));
-    let o = tsfmu(&d, &["simulate", p.to_str().unwrap(), c.to_str().unwrap()])
+    let (c, p) = paper_fmus();
+    let o = simulate(&d, &p, &c)
         .args(["--csv", "s.csv", "--quiet"])
         .output()
         .unwrap();
@@ -191,32 +185,44 @@ fn swapped_fmus_are_refused_with_the_names_that_do_not_connect() {
 
 /// Starts a long `simulate` with its own TMPDIR, waits until it has unpacked both FMUs and
 /// opened its CSV, sends `signal`, and checks that nothing is left behind.
-fn interrupted_cleanly(signal: &str) {
-    let d = scratch(&format!("signal-{signal}"));
-    let tmp = d.join("tmp");
-    fs::create_dir_all(&tmp).unwrap();
-    let f = fmus();
-    let child = tsfmu(&d, &["simulate"])
-        .arg(f.join("controller.fmu"))
-        .arg(f.join("plant.fmu"))
-        .args(["--stop", "1e5", "--csv", "run.csv", "--quiet"])
-        .env("TMPDIR", &tmp)
+/// Runs `cmd` with TMPDIR = `tmp`, waits (at most 60 s) until `ready`, then `settle`, sends
+/// `kill -SIGNAL` and returns what the run printed.
+fn interrupt(
+    cmd: &mut Command,
+    tmp: &Path,
+    ready: impl Fn() -> bool,
+    settle: Duration,
+    signal: &str,
+) -> Output {
+    let child = cmd
+        .env("TMPDIR", tmp)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    while !(names(&tmp).len() == 2 && names(&d).len() == 2) {
-        assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", names(&tmp));
-        std::thread::sleep(Duration::from_millis(20));
+    while !ready() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", names(tmp));
+        std::thread::sleep(Duration::from_millis(10));
     }
-    std::thread::sleep(Duration::from_millis(200));
+    std::thread::sleep(settle);
     let st = Command::new("kill")
         .args([format!("-{signal}"), child.id().to_string()])
         .status()
         .unwrap();
     assert!(st.success());
-    let o = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn interrupted_cleanly(signal: &str) {
+    let d = scratch(&format!("signal-{signal}"));
+    let tmp = d.join("tmp");
+    fs::create_dir_all(&tmp).unwrap();
+    let (c, p) = paper_fmus();
+    let mut run = simulate(&d, &c, &p);
+    run.args(["--stop", "1e5", "--csv", "run.csv", "--quiet"]);
+    let ready = || names(&tmp).len() == 2 && names(&d).len() == 2;
+    let o = interrupt(&mut run, &tmp, ready, Duration::from_millis(200), signal);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
@@ -367,24 +373,11 @@ fn sigterm_during_fig1_leaves_no_file() {
     let d = scratch("signal-fig1");
     let tmp = d.join("tmp");
     fs::create_dir_all(&tmp).unwrap();
-    let child = tsfmu(&d, &["fig1", "--out", "out", "--stop", "2000"])
-        .env("TMPDIR", &tmp)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut run = tsfmu(&d, &["fig1", "--out", "out", "--stop", "2000"]);
     // Wait for the four staged files (design, plant, two controllers) and the unpacked FMUs.
-    let t0 = Instant::now();
-    while !(d.join("out").is_dir() && names(&d.join("out")).len() == 4 && names(&tmp).len() == 2) {
-        assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", names(&tmp));
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let st = Command::new("kill")
-        .args(["-TERM".to_string(), child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let o = child.wait_with_output().unwrap();
+    let out = d.join("out");
+    let ready = || out.is_dir() && names(&out).len() == 4 && names(&tmp).len() == 2;
+    let o = interrupt(&mut run, &tmp, ready, Duration::ZERO, "TERM");
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert_eq!(names(&d.join("out")), Vec::<String>::new(), "{err}");

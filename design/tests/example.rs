@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{max_abs_sin_on_grid, paper_model};
+use common::{paper_model, POINTS, X2_RANGE};
 use nalgebra::DMatrix;
 use ts_design::controller::{self, Block22, ControllerProblem, Mode};
 use ts_design::linalg::{mat, max_real_eig};
@@ -11,6 +11,16 @@ use ts_design::observer::ObserverData;
 use ts_design::{design, observer, BoundsChoice, DesignError, DesignOptions, Transform};
 use ts_model::design_file::{DesignFile, GainSource};
 use ts_model::model::Objective;
+
+/// Largest |sin x2| on the region's x2 grid (what the sampled bounds can see).
+pub fn max_abs_sin_on_grid() -> f64 {
+    (0..POINTS)
+        .map(|k| {
+            let x2 = X2_RANGE[0] + (X2_RANGE[1] - X2_RANGE[0]) * k as f64 / (POINTS - 1) as f64;
+            x2.sin().abs()
+        })
+        .fold(0.0, f64::max)
+}
 
 fn opts() -> DesignOptions {
     DesignOptions::default()

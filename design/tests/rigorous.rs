@@ -1,11 +1,14 @@
 //! Rigorous bounds (interval arithmetic and interval AD) of k1, k6, k7, k8.
 
+mod variant;
+
 use nalgebra::DMatrix;
 use std::time::Instant;
 use ts_design::rigorous::{rigorous, rigorous_with, Options, Rigorous};
 use ts_design::Transform;
 use ts_model::file::parse_model;
 use ts_model::TsModel;
+use variant::paper_with;
 
 fn three_state() -> TsModel {
     let text = include_str!("../../examples/three_state.toml");
@@ -25,16 +28,6 @@ fn run(m: &TsModel) -> (Rigorous, DMatrix<f64>, usize, f64) {
         cpu_ms() - c0
     );
     (r, tr.t.clone(), n1, ms)
-}
-
-fn paper_with(from: &str, to: &str) -> TsModel {
-    let text = ts_model::PAPER_EXAMPLE_TOML.replace(from, to);
-    assert_ne!(
-        text,
-        ts_model::PAPER_EXAMPLE_TOML,
-        "{from} not in the paper example"
-    );
-    parse_model(&text, "paper-variant.toml").unwrap()
 }
 
 #[test]

@@ -1,5 +1,4 @@
 //! The paper's example (59)-(64) built by hand, independent of the TOML parser.
-#![allow(dead_code)]
 
 use nalgebra::DMatrix;
 use ts_design::linalg::mat;
@@ -90,14 +89,4 @@ pub fn paper_model() -> TsModel {
         units: Default::default(),
         source: "hand-built paper example".into(),
     }
-}
-
-/// Largest |sin x2| on the region's x2 grid (what the sampled bounds can see).
-pub fn max_abs_sin_on_grid() -> f64 {
-    (0..POINTS)
-        .map(|k| {
-            let x2 = X2_RANGE[0] + (X2_RANGE[1] - X2_RANGE[0]) * k as f64 / (POINTS - 1) as f64;
-            x2.sin().abs()
-        })
-        .fold(0.0, f64::max)
 }

@@ -38,11 +38,21 @@ fn paper_gain_sets() -> Vec<(&'static str, ControllerGains)> {
 }
 
 /// How a run ended: ||x(T)||, or the error that stopped it (divergence, non-finite values).
-#[derive(Debug)]
-#[allow(dead_code)] // the fields are printed (Debug) in the measurements
 enum Run {
     Ended { x_end: f64, x_max: f64 },
     Failed(String),
+}
+
+/// Printed in the measurements and the failure messages.
+impl std::fmt::Debug for Run {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Run::Ended { x_end, x_max } => {
+                write!(f, "Ended {{ x_end: {x_end:?}, x_max: {x_max:?} }}")
+            }
+            Run::Failed(e) => write!(f, "Failed({e:?})"),
+        }
+    }
 }
 
 /// The nonlinear loop as the built-in master runs the two FMUs (Gauss-Seidel: plant first, the
@@ -231,6 +241,21 @@ fn one_rule_text(f1: &str, f2: &str, a: &str) -> String {
     text
 }
 
+/// Largest deviation of the states s_1, s_2, ... from the map's iterates of s0, relative to them.
+fn worst_against_map(
+    map: &DMatrix<f64>,
+    s0: &DVector<f64>,
+    states: impl Iterator<Item = DVector<f64>>,
+) -> f64 {
+    let mut s = s0.clone();
+    let mut worst = 0.0f64;
+    for got in states {
+        s = map * s;
+        worst = worst.max((&got - &s).amax() / s.amax().max(1e-300));
+    }
+    worst
+}
+
 /// The one-step map is what the runtime does near the origin: a linear one-rule plant (the
 /// paper's rule 1, psi = xi = 0) driven by the runtime's plant (RK4) and observer (implicit
 /// injection, dt = 1e-4) with Gauss-Seidel coupling, and by the monolithic loop (Jacobi), from
@@ -257,41 +282,17 @@ fn the_map_is_what_the_runtime_does() {
     let s0 = DVector::from_column_slice(&[x0[0], x0[1], x_hat0[0], x_hat0[1]]);
     for h in [1e-3f64, 0.02, 0.05, 0.1] {
         let n = (1.0 / h).round() as usize;
-        let scale = |v: &DVector<f64>| v.amax().max(1e-300);
+        let map = |coupling| {
+            let (a, b) = (&m.rules[0].a, &m.rules[0].b);
+            one_step_map(a, b, &m.c, &tr, &g1, &k[0], DT, h, coupling)
+        };
         // Gauss-Seidel.
-        let map = one_step_map(
-            &m.rules[0].a,
-            &m.rules[0].b,
-            &m.c,
-            &tr,
-            &g1,
-            &k[0],
-            DT,
-            h,
-            Coupling::GaussSeidel,
-        );
         let states = gauss_seidel_states(&m, &g, h, n, 0.0, &x0, &x_hat0).unwrap();
-        let mut s = s0.clone();
-        let mut worst = 0.0f64;
-        for st in &states[1..] {
-            s = &map * s;
-            let got = DVector::from_column_slice(st);
-            worst = worst.max((&got - &s).amax() / scale(&s));
-        }
+        let got = states[1..].iter().map(|st| DVector::from_column_slice(st));
+        let worst = worst_against_map(&map(Coupling::GaussSeidel), &s0, got);
         eprintln!("h = {h}: Gauss-Seidel runtime vs map: {worst:.2e} (relative, {n} steps)");
         assert!(worst < 1e-8, "h = {h}: {worst}");
         // Jacobi: the monolithic closed loop.
-        let map = one_step_map(
-            &m.rules[0].a,
-            &m.rules[0].b,
-            &m.c,
-            &tr,
-            &g1,
-            &k[0],
-            DT,
-            h,
-            Coupling::Jacobi,
-        );
         let opts = SimOptions {
             h,
             t_end: n as f64 * h,
@@ -301,13 +302,9 @@ fn the_map_is_what_the_runtime_does() {
             ..SimOptions::default()
         };
         let run = simulate(&m, &g, &opts).unwrap();
-        let mut s = s0.clone();
-        let mut worst = 0.0f64;
-        for j in 1..run.len() {
-            s = &map * s;
-            let got = DVector::from_column_slice(&[run.x_at(j), run.x_hat_at(j)].concat());
-            worst = worst.max((&got - &s).amax() / scale(&s));
-        }
+        let got = (1..run.len())
+            .map(|j| DVector::from_column_slice(&[run.x_at(j), run.x_hat_at(j)].concat()));
+        let worst = worst_against_map(&map(Coupling::Jacobi), &s0, got);
         eprintln!("h = {h}: Jacobi runtime vs map: {worst:.2e}");
         assert!(worst < 1e-8, "h = {h}: {worst}");
     }

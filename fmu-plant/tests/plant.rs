@@ -1,21 +1,15 @@
 //! The plant FMU through its C functions, in-process (the rlib): call order, bad arguments,
 //! stepping against the runtime bit for bit, RK4 order, tunable parameters, FMU states, reset,
 //! numerical faults, resources.
-#![cfg(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-))]
+#![cfg(in_process_host)] // Linux on x86_64, aarch64 (fmi2/build-support)
 
-extern crate tsfmu_plant as fmu_lib;
-
-/// The FMU crate's functions, for the test host.
-const API: Api = fmi_api!(fmu_lib);
+const API: Api = fmi_api!(tsfmu_plant);
 
 use fmi2_testkit::*;
-use fmu_lib::*;
 use plant_model::{describe, Layout, PlantData};
 use std::ptr;
 use ts_model::runtime::Plant;
+use tsfmu_plant::*;
 
 const H: f64 = 1e-3;
 
@@ -240,15 +234,7 @@ fn alone_it_integrates_while_finite_and_an_overflow_terminates() {
     let x = f.reals(&[l.x, l.x + 1]);
     let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
     assert!(norm.is_finite() && norm > 1e20, "||x(10)|| = {norm:e}");
-    let mut term = -1;
-    let s = unsafe {
-        fmi2GetBooleanStatus(
-            f.c,
-            fmi2_export::sys::fmi2StatusKind_fmi2Terminated,
-            &mut term,
-        )
-    };
-    assert_eq!((s, term), (OK, 0), "not terminated after fmi2OK steps");
+    assert_eq!(f.terminated(), (OK, 0), "not terminated after fmi2OK steps");
 
     assert_eq!(f.set_reals(&[l.u], &[f64::MAX]), OK);
     assert_eq!(f.step(t, H), DISCARD);
@@ -257,14 +243,11 @@ fn alone_it_integrates_while_finite_and_an_overflow_terminates() {
         "{}",
         f.last_message()
     );
-    let s = unsafe {
-        fmi2GetBooleanStatus(
-            f.c,
-            fmi2_export::sys::fmi2StatusKind_fmi2Terminated,
-            &mut term,
-        )
-    };
-    assert_eq!((s, term), (OK, 1), "an overflow cannot be stepped on from");
+    assert_eq!(
+        f.terminated(),
+        (OK, 1),
+        "an overflow cannot be stepped on from"
+    );
     assert_eq!(f.reals(&[l.x, l.x + 1]), x, "x kept its last finite value");
     assert_eq!(f.terminate(), OK);
 }

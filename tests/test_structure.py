@@ -441,7 +441,6 @@ def test_allow_dead_code_only_in_the_test_kit():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.xfail(strict=False, reason="still open (issue 11): design/src/{bounds,interval,lmi,rigorous}.rs")
 def test_no_production_file_over_500_lines():
     bad = []
     for p in production_files():
@@ -482,7 +481,6 @@ def long_functions(src):
     return out
 
 
-@pytest.mark.xfail(strict=False, reason="still open (issue 11): functions in design/src")
 def test_no_production_function_over_100_lines_unless_one_algorithm():
     bad = [f"{p}:{line}: fn {name} is {n} lines (limit {MAX_FN_LINES}; or a comment saying "
            f"why it is one algorithm in the 3 lines above it)"

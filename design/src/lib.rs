@@ -188,3 +188,49 @@ impl Design {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ts_model::TsModel;
+
+    /// `Never` certifies with the design's own H, mu (its re-checked margin, and a note says
+    /// so); `Always` re-solves and states a larger re-checked margin; `Auto` re-solves the
+    /// paper's 103-row SDP.
+    #[test]
+    fn margin_solve_chooses_the_certificate_h_mu() {
+        let m = TsModel::paper();
+        let with = |margin| {
+            design(
+                &m,
+                &DesignOptions {
+                    margin,
+                    ..DesignOptions::default()
+                },
+            )
+            .expect("design")
+        };
+        let never = with(MarginSolve::Never);
+        assert!(never.passed() && !never.margin_verified);
+        assert!(never.margin_verification.is_none());
+        assert!(never
+            .controller
+            .notes
+            .iter()
+            .any(|n| n.starts_with("margin: no")));
+        let own = never
+            .controller
+            .checks
+            .iter()
+            .filter(|c| c.name.starts_with("(55)"))
+            .map(|c| c.margin)
+            .reduce(f64::min);
+        assert_eq!(never.certificate.margin, own);
+        let always = with(MarginSolve::Always);
+        assert!(always.passed() && always.margin_verified);
+        assert!(always.certificate.margin > never.certificate.margin);
+        let auto = with(MarginSolve::Auto);
+        assert!(auto.margin_verified);
+        assert_eq!(auto.file.report, always.file.report);
+    }
+}

@@ -16,8 +16,11 @@ pub struct FmuKind {
     pub model_crate_identifier: &'static str,
     /// [`super::fmu::package_kind`] for the model crate's type: inputs, binary, binaries of
     /// other platforms -> the .fmu bytes, or why this kind has none for the inputs.
-    pub package: fn(&ExportInputs, &[u8], Vec<(String, Vec<u8>)>) -> Result<Packaged>,
+    pub package: PackageFn,
 }
+
+/// Inputs, the embedded binary, binaries of other platforms (archive name, bytes) -> the .fmu.
+pub type PackageFn = fn(&ExportInputs, &[u8], Vec<(String, Vec<u8>)>) -> Result<Packaged>;
 
 include!(concat!(env!("OUT_DIR"), "/fmu_binaries.rs"));
 

@@ -4,7 +4,7 @@ use super::load_model;
 use crate::package::atomic;
 use anyhow::{bail, Result};
 use std::path::PathBuf;
-use ts_design::{Block22, BoundsChoice, DesignOptions, Reading};
+use ts_design::{Block22, BoundsChoice, DesignOptions, MarginSolve, Reading};
 use ts_model::model::Objective;
 
 #[derive(clap::Args)]
@@ -36,6 +36,19 @@ pub struct DesignArgs {
     /// Refuse a design whose SDPs are estimated to need more memory than this (GB, default 4).
     #[arg(long, value_name = "GB")]
     pub max_memory: Option<f64>,
+    /// The certificate's H, mu: auto (a max-margin re-solve for the exported K when the
+    /// controller SDP has at most 1000 rows), always, or never (the design's own H, mu).
+    #[arg(long, value_parser = parse_margin, default_value = "auto")]
+    pub margin: MarginSolve,
+}
+
+fn parse_margin(s: &str) -> Result<MarginSolve, String> {
+    match s {
+        "auto" => Ok(MarginSolve::Auto),
+        "always" => Ok(MarginSolve::Always),
+        "never" => Ok(MarginSolve::Never),
+        _ => Err(format!("unknown margin {s:?} (auto, always, never)")),
+    }
 }
 
 fn parse_reading(s: &str) -> Result<Reading, String> {
@@ -81,6 +94,7 @@ impl DesignArgs {
             max_memory_gb: self
                 .max_memory
                 .unwrap_or(ts_design::size::DEFAULT_MAX_MEMORY_GB),
+            margin: self.margin,
             ..DesignOptions::default()
         }
     }

@@ -1,7 +1,7 @@
 //! The nonlinear plant (1): x' = f(x, u) + R xi(x, u), y = C x, integrated by classic RK4.
 //!
 //! Accuracy: RK4 with fixed sub-steps dt is 4th order; the global error over a fixed horizon
-//! is ~ C dt^4 (halving dt divides it by 15-16, tests/runtime_plant.rs). The default dt = 5e-4
+//! is ~ C dt^4 (halving dt divides it by 15-16, tests/runtime/plant.rs). The default dt = 5e-4
 //! (two sub-steps per 1 ms communication step) against a dt = 1e-5 reference
 //! (`default_dt_meets_the_fine_reference`): the open loop over 0.5 s within 1.5e-10 relative,
 //! the Fig. 1 closed loop within 3e-13; dt = 1e-4 costs 5x more for 1.6e-14, dt = 1e-3 leaves

@@ -43,6 +43,8 @@ fn main() {
     for s in FMUS.iter().map(|(_, dir, _)| *dir).chain(COMMON_SOURCES) {
         println!("cargo:rerun-if-changed={}", root.join(s).display());
     }
+    // Also when this script changes: the generated FmuKind initialisers follow its code.
+    println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=TSFMU_FMU_DIR");
     println!("cargo:rerun-if-env-changed=TSFMU_NO_ZIG");
     println!("cargo:rerun-if-env-changed=TSFMU_ZIGBUILD");

@@ -270,3 +270,48 @@ fn design_beyond_max_memory_is_refused_before_solving() {
     );
     assert!(line.contains("max"), "{line}");
 }
+
+#[test]
+fn margin_choice_reaches_the_design_and_a_bad_one_is_refused() {
+    let d = scratch("margin");
+    fs::write(d.join("paper.toml"), PAPER).unwrap();
+    ok(&d, &["design", "paper.toml", "--out", "auto.json"]);
+    ok(
+        &d,
+        &[
+            "design",
+            "paper.toml",
+            "--margin",
+            "never",
+            "--out",
+            "never.json",
+        ],
+    );
+    let auto = fs::read_to_string(d.join("auto.json")).unwrap();
+    let never = fs::read_to_string(d.join("never.json")).unwrap();
+    // The paper's controller SDP is small: auto re-solves for the margin, never says it did not.
+    assert!(!auto.contains("no max-margin re-solve"), "{auto}");
+    assert!(never.contains("margin: no max-margin re-solve"), "{never}");
+    assert_ne!(auto, never);
+
+    let before = snapshot(&d);
+    let out = tsfmu()
+        .current_dir(&d)
+        .args([
+            "design",
+            "paper.toml",
+            "--margin",
+            "bogus",
+            "--out",
+            "bad.json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("unknown margin \"bogus\" (auto, always, never)"),
+        "{stderr}"
+    );
+    assert_unchanged(&d, &before, "tsfmu design --margin bogus");
+}

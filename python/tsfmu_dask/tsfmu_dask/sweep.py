@@ -80,10 +80,11 @@ def run_sweep(spec, out, scheduler=None, workers=2, chunk=None, tsfmu=None, clie
         [fmus_f] = client.scatter([fmus], broadcast=True)
         [plan_f] = client.scatter([light], broadcast=True)
         futures = [client.submit(worker.run_chunk, fmus_f, plan_f, c, pure=False) for c in chunks]
-        rows, busy = {}, 0.0
+        rows, busy, cpu = {}, 0.0, 0.0
         for fut in as_completed(futures):
-            lines, seconds = fut.result()
+            lines, seconds, cpu_s = fut.result()
             busy += seconds
+            cpu += cpu_s
             for line in lines:
                 rows[int(line.split(",", 1)[0])] = line
         wall = time.perf_counter() - started
@@ -102,6 +103,8 @@ def run_sweep(spec, out, scheduler=None, workers=2, chunk=None, tsfmu=None, clie
             "busy_s": busy,
             "runs_per_s": len(rows) / wall if wall > 0 else 0.0,
             "per_run_s": busy / max(len(rows), 1),
+            "cpu_s": cpu,
+            "per_run_cpu_s": cpu / max(len(rows), 1),
             # Time not spent running FMUs, per task: scheduling, transfer, gather, idle at the end.
             "overhead_per_task_s": (wall * n_workers - busy) / max(len(chunks), 1),
             "empty_task_s": noop_s,

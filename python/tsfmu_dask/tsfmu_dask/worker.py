@@ -4,6 +4,7 @@ The calls are those of tsfmu's built-in master (src/simulate/master.rs) and of t
 (src/sweep/slave.rs, run.rs), call for call, and the metrics those of src/sweep/metrics.rs, operation
 for operation, so that each row equals the one `tsfmu sweep` writes. Keep them in sync.
 """
+import array
 import ctypes
 import hashlib
 import io
@@ -91,6 +92,12 @@ class Slave:
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate(visible=False, callbacks=_callbacks(), loggingOn=True)
         self.fresh = True
+        # The per-step calls go to the C functions fmpy loaded (argtypes set), not through its
+        # Python wrappers: same calls, a third of the interpreter's work per call.
+        # Own function objects without argtypes: the arguments are ctypes objects made once.
+        self._get_real, self._set_real, self._do_step = (_untyped(self.fmu.dll, n) for n in (
+            "fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        self._c = ctypes.c_void_p(self.fmu.component)
 
     def said(self):
         msgs = [m.replace("\n", " ").replace("\r", " ") for m in self.log]
@@ -101,12 +108,22 @@ class Slave:
         try:
             res = f(*args)
         except FMICallException as e:
-            at = f" at t = {fmt(t)}" if t is not None else ""
-            status = STATUS.get(e.status, "error")
-            raise Failed(status, f"{self.role}: {function} returned {status}{at}{self.said()}") from None
+            self.failed(function, e.status, t)
         if res == 1:  # fmi2Warning: passes; what it logged is dropped
             self.log.clear()
         return res
+
+    def failed(self, function, status, t=None):
+        at = f" at t = {fmt(t)}" if t is not None else ""
+        status = STATUS.get(status, "error")
+        raise Failed(status, f"{self.role}: {function} returned {status}{at}{self.said()}") from None
+
+    def raw(self, function, res, t=None):
+        """The status of a direct C call, handled as `call` handles fmpy's."""
+        if res == 1:
+            self.log.clear()
+        elif res > 1:
+            self.failed(function, res, t)
 
     def prepare(self):
         if not self.fresh:
@@ -132,15 +149,21 @@ class Slave:
         self.call("fmi2EnterInitializationMode", self.fmu.fmi2EnterInitializationMode, c)
         self.call("fmi2ExitInitializationMode", self.fmu.fmi2ExitInitializationMode, c)
 
-    def get(self, vrs, buf):
-        self.call("fmi2GetReal", self.fmu.fmi2GetReal, self.fmu.component, vrs, len(vrs), buf)
+    def get(self, vrs, n, buf):
+        res = self._get_real(self._c, vrs, n, buf)
+        if res:
+            self.raw("fmi2GetReal", res)
         return buf
 
-    def set(self, vrs, buf):
-        self.call("fmi2SetReal", self.fmu.fmi2SetReal, self.fmu.component, vrs, len(vrs), buf)
+    def set(self, vrs, n, buf):
+        res = self._set_real(self._c, vrs, n, buf)
+        if res:
+            self.raw("fmi2SetReal", res)
 
     def step(self, t, h):
-        self.call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, fmi2True, t=t)
+        res = self._do_step(self._c, fmi2Real(t), fmi2Real(h), _TRUE)
+        if res:
+            self.raw("fmi2DoStep", res, t)
 
     def terminate(self):
         self.call("fmi2Terminate", self.fmu.fmi2Terminate, self.fmu.component)
@@ -208,7 +231,18 @@ def links(to, frm):
 
 
 def _arr(vrs):
-    return (fmi2ValueReference * len(vrs))(*vrs)
+    return (fmi2ValueReference * len(vrs))(*vrs), ctypes.c_size_t(len(vrs))
+
+
+_TRUE = ctypes.c_int(fmi2True)
+
+
+def _untyped(dll, name):
+    """A new function object for `name` (indexing makes one; fmpy's keeps its argtypes)."""
+    f = dll[name]
+    f.argtypes = None
+    f.restype = ctypes.c_int
+    return f
 
 
 def master_run(plant, ctrl, step, stop, jacobi):
@@ -216,25 +250,27 @@ def master_run(plant, ctrl, step, stop, jacobi):
     ts = grid(step, stop)
     ctrl_u, plant_u = links(plant, ctrl)
     plant_y, ctrl_y = links(ctrl, plant)
-    plant_y, ctrl_y, ctrl_u, plant_u = map(_arr, (plant_y, ctrl_y, ctrl_u, plant_u))
-    y = (fmi2Real * len(plant_y))()
-    u = (fmi2Real * len(ctrl_u))()
-    p_out = _arr([vr for _, vr in plant.outputs])
-    c_out = _arr([vr for _, vr in ctrl.outputs])
-    pb = (fmi2Real * len(p_out))()
-    cb = (fmi2Real * len(c_out))()
-    rows = []
+    (plant_y, ny), (ctrl_y, _), (ctrl_u, nu), (plant_u, _) = map(_arr, (plant_y, ctrl_y, ctrl_u, plant_u))
+    y = (fmi2Real * ny.value)()
+    u = (fmi2Real * nu.value)()
+    p_out, np_ = _arr([vr for _, vr in plant.outputs])
+    c_out, nc = _arr([vr for _, vr in ctrl.outputs])
+    pb = (fmi2Real * np_.value)()
+    cb = (fmi2Real * nc.value)()
+    # The outputs of every step as raw doubles, plant's then controller's, read back as columns.
+    rec = bytearray()
     plant.init(stop)
     ctrl.init(stop)
 
     def p2c():
-        ctrl.set(ctrl_y, plant.get(plant_y, y))
+        ctrl.set(ctrl_y, ny, plant.get(plant_y, ny, y))
 
     def c2p():
-        plant.set(plant_u, ctrl.get(ctrl_u, u))
+        plant.set(plant_u, nu, ctrl.get(ctrl_u, nu, u))
 
     def record():
-        rows.append(list(plant.get(p_out, pb)) + list(ctrl.get(c_out, cb)))
+        rec.extend(plant.get(p_out, np_, pb))
+        rec.extend(ctrl.get(c_out, nc, cb))
 
     p2c()
     c2p()
@@ -256,10 +292,12 @@ def master_run(plant, ctrl, step, stop, jacobi):
     plant.terminate()
     ctrl.terminate()
     names = [("plant", n) for n, _ in plant.outputs] + [("controller", n) for n, _ in ctrl.outputs]
-    return ts, names, rows
+    values = array.array("d")
+    values.frombytes(rec)
+    return ts, names, [values[j::len(names)] for j in range(len(names))]
 
 
-def _family(names, rows, source, base):
+def _family(names, columns, source, base):
     """src/simulate/trajectory.rs family: base[i] of source, sorted by i."""
     found = []
     for j, (src, name) in enumerate(names):
@@ -269,7 +307,7 @@ def _family(names, rows, source, base):
         if inner.isdigit() and int(inner) >= 1:
             found.append((int(inner), j))
     found.sort()
-    return [[r[j] for r in rows] for _, j in found]
+    return [columns[j] for _, j in found]
 
 
 def _norm(vals):
@@ -277,6 +315,21 @@ def _norm(vals):
     for v in vals:
         s += v * v
     return math.sqrt(s)
+
+
+def _norms(cols):
+    """||.|| of every sample of a family: _norm of (c[k] for c in cols), for each k."""
+    return [_norm(vals) for vals in zip(*cols)]
+
+
+def _max_abs(cols):
+    """The largest |v| over the columns, NaN never counting (Rust's `a > max` from 0.0)."""
+    best = 0.0
+    for col in cols:
+        for a in map(abs, col):
+            if a > best:
+                best = a
+    return best
 
 
 def _entry_time(t, within):
@@ -287,35 +340,32 @@ def _entry_time(t, within):
     return t[0]
 
 
-def metrics(ts, names, rows, m):
-    """src/sweep/metrics.rs compute, operation for operation."""
-    x = _family(names, rows, "plant", "x")
-    xh = _family(names, rows, "controller", "x_hat")
-    u = _family(names, rows, "controller", "u")
-    ey = _family(names, rows, "controller", "e_y")
+def metrics(ts, names, columns, m):
+    """src/sweep/metrics.rs compute, operation for operation (same sums in the same order)."""
+    x = _family(names, columns, "plant", "x")
+    xh = _family(names, columns, "controller", "x_hat")
+    u = _family(names, columns, "controller", "u")
+    ey = _family(names, columns, "controller", "e_y")
     n = len(ts)
-    xn = [_norm(v[k] for v in x) for k in range(n)]
+    xn = _norms(x)
     x_final = xn[n - 1]
     band = m["settling_band"] * xn[0]
-    max_u = 0.0
+    max_u = _max_abs(u)
     max_e = 0.0
-    for k in range(n):
-        for v in u:
-            a = abs(v[k])
-            if a > max_u:
-                max_u = a
-        if len(xh) == len(x):
-            e = _norm(a[k] - b[k] for a, b in zip(x, xh))
+    if len(xh) == len(x):
+        diffs = [[a - b for a, b in zip(ca, cb)] for ca, cb in zip(x, xh)]
+        for e in _norms(diffs):
             if e > max_e:
                 max_e = e
     stol = m["sliding_tolerance"]
-    sliding = None if not ey else _entry_time(ts, lambda k: _norm(v[k] for v in ey) <= stol)
+    eyn = _norms(ey) if ey else None
+    sliding = None if not ey else _entry_time(ts, lambda k: eyn[k] <= stol)
     region = m["region"]
 
     def left(fam):
         if region is None or len(region) != len(fam):
             return None
-        return any(not (lo <= v[k] <= hi) for k in range(n) for v, (lo, hi) in zip(fam, region))
+        return any(not (lo <= v <= hi) for col, (lo, hi) in zip(fam, region) for v in col)
 
     settling = _entry_time(ts, lambda k: xn[k] <= band)
     opt = lambda v: "" if v is None else fmt(v)  # noqa: E731
@@ -330,9 +380,11 @@ N_METRICS = 8
 
 
 def run_chunk(fmus, plan, scenarios):
-    """Runs `scenarios` ([id, variant, v1, ...] rows of plan.json) and returns (rows, seconds):
-    the table's lines, as src/sweep/table.rs writes them, and the time spent in this task."""
+    """Runs `scenarios` ([id, variant, v1, ...] rows of plan.json) and returns (rows, seconds, cpu):
+    the table's lines, as src/sweep/table.rs writes them, and the time spent in this task (wall,
+    and CPU of this worker process)."""
     started = time.perf_counter()
+    cpu = time.process_time()
     labels = [c["label"] for c in plan["controllers"]]
     several = len(labels) > 1
     jacobi = plan["coupling"] == "jacobi"
@@ -377,7 +429,7 @@ def run_chunk(fmus, plan, scenarios):
         for s in [plant, *ctrls.values()]:
             if s is not None:
                 s.free()
-    return out, time.perf_counter() - started
+    return out, time.perf_counter() - started, time.process_time() - cpu
 
 
 def noop(x):

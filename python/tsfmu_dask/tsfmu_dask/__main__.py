@@ -25,7 +25,7 @@ def main(argv=None):
         print(e, file=sys.stderr)
         return e.code
     print(f"{s['scenarios']} scenarios on {s['workers']} workers in {s['tasks']} tasks: {s['wall_s']:.2f} s wall, "
-          f"{s['per_run_s'] * 1e3:.1f} ms per run, {s['overhead_per_task_s'] * 1e3:.1f} ms overhead per task "
+          f"{s['per_run_s'] * 1e3:.1f} ms per run ({s['per_run_cpu_s'] * 1e3:.1f} ms CPU), {s['overhead_per_task_s'] * 1e3:.1f} ms overhead per task "
           f"(an empty task: {s['empty_task_s'] * 1e3:.2f} ms)")
     print(f"table: {a.out}/results.csv")
     return 0

@@ -179,14 +179,7 @@ fn u_depends_directly_on_y() {
 }
 
 fn run_with_inputs(f: &Inst, l: &Layout, k0: usize, n: usize) -> Vec<Vec<f64>> {
-    (k0..k0 + n)
-        .map(|k| {
-            let t = k as f64 * H;
-            assert_eq!(f.set_reals(&[l.y], &[y_at(t)]), OK);
-            assert_eq!(f.step(t, H), OK, "{:?}", f.messages());
-            f.reals(&[l.u, l.x_hat, l.x_hat + 1, l.e_y])
-        })
-        .collect()
+    f.run_steps((k0, n, H), (l.y, y_at), &[l.u, l.x_hat, l.x_hat + 1, l.e_y])
 }
 
 #[test]
@@ -194,26 +187,15 @@ fn fmu_state_restore_and_serialization_continue_bit_for_bit() {
     let (f, _, l) = instance();
     f.init();
     run_with_inputs(&f, &l, 0, 100);
-    let s = f.get_state();
-    let a = run_with_inputs(&f, &l, 100, 100);
     // A tunable parameter changed after the snapshot is restored with it.
-    assert_eq!(f.set_reals(&[l.alpha], &[2.0]), OK);
-    assert_eq!(f.set_state(s), OK);
-    assert_eq!(f.reals(&[l.alpha]), [16.0]);
-    assert_eq!(run_with_inputs(&f, &l, 100, 100), a);
-
-    let bytes = f.serialize(s);
     let (g, _, _) = instance();
     g.init();
-    let s2 = g.deserialize(&bytes).unwrap();
-    assert_eq!(g.set_state(s2), OK);
-    assert_eq!(run_with_inputs(&g, &l, 100, 100), a);
-    let mut bad = bytes.clone();
+    let mut bad = f.state_round_trip(&g, (l.alpha, 2.0, 16.0), |i| {
+        run_with_inputs(i, &l, 100, 100)
+    });
     let mid = bad.len() / 2;
     bad[mid] ^= 0x40;
     assert!(g.deserialize(&bad).is_err());
-    g.free_state(s2);
-    f.free_state(s);
 }
 
 #[test]
@@ -311,11 +293,7 @@ fn tunable_parameters_act_from_the_next_step_and_bad_ones_are_refused() {
 
 fn three_state_dir(tag: &str, digest_override: Option<&str>) -> std::path::PathBuf {
     let dir = temp_dir(tag);
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/three_state.toml"
-    ))
-    .unwrap();
+    let text = include_str!("../../examples/three_state.toml");
     let digest = digest_override
         .map(str::to_string)
         .unwrap_or_else(|| ts_model::design_file::digest(text.as_bytes()));
@@ -371,25 +349,12 @@ fn resources_select_model_and_design() {
         "e_y = y - C x_hat with C = [0 I]"
     );
 
-    let msgs = Inst::try_new(&API, &paper().1, Some(&file_uri(&dir)))
-        .err()
-        .unwrap();
-    assert!(msgs.iter().any(|m| m.contains("GUID")), "{msgs:?}");
+    assert_instantiate_refused(&API, &paper().1, &dir, &["GUID"]);
 
     let other = three_state_dir("ctrl-res-digest", Some("0123456789abcdef"));
-    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&other)))
-        .err()
-        .unwrap();
-    assert!(
-        msgs.iter()
-            .any(|m| m.contains("0123456789abcdef") && m.contains("tsfmu design")),
-        "{msgs:?}"
-    );
+    assert_instantiate_refused(&API, &guid, &other, &["0123456789abcdef", "tsfmu design"]);
     std::fs::remove_file(other.join("design.json")).unwrap();
-    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&other)))
-        .err()
-        .unwrap();
-    assert!(msgs.iter().any(|m| m.contains("design.json")), "{msgs:?}");
+    assert_instantiate_refused(&API, &guid, &other, &["design.json"]);
     let _ = std::fs::remove_dir_all(dir);
     let _ = std::fs::remove_dir_all(other);
 }

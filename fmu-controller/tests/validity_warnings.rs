@@ -169,20 +169,13 @@ fn fig1_run_does_not_warn() {
     plant.output(&x, &mut y).unwrap();
     assert_eq!(f.set_reals(&[l.y], &y), OK);
     let h = 1e-3;
-    let mut max_abs = [0.0f64; 2];
-    for k in 0..10_000 {
+    checks::no_warning_within(&f, 10_000, ("|x_hat_i|", 2.0), |k| {
         let t = k as f64 * h;
         let u = f.reals(&[l.u]);
         plant.step(&mut x, &u, h).unwrap();
         plant.output(&x, &mut y).unwrap();
         assert_eq!(f.set_reals(&[l.y], &y), OK);
         assert_eq!(f.step(t, h), OK, "t = {t}: {:?}", f.messages());
-        let xh = f.reals(&[l.x_hat, l.x_hat + 1]);
-        for i in 0..2 {
-            max_abs[i] = max_abs[i].max(xh[i].abs());
-        }
-    }
-    eprintln!("Fig. 1: max |x_hat_i| = {max_abs:?}");
-    assert!(max_abs.iter().all(|v| *v < 2.0), "{max_abs:?}");
-    assert!(f.texts(WARNING).is_empty());
+        f.reals(&[l.x_hat, l.x_hat + 1])
+    });
 }

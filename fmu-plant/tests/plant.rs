@@ -31,14 +31,7 @@ fn u_at(t: f64) -> f64 {
 
 /// `n` steps from step `k0` with u(t) set before each; returns [y, x1, x2] after each.
 fn run(f: &Inst, l: &Layout, k0: usize, n: usize) -> Vec<Vec<f64>> {
-    (k0..k0 + n)
-        .map(|k| {
-            let t = k as f64 * H;
-            assert_eq!(f.set_reals(&[l.u], &[u_at(t)]), OK);
-            assert_eq!(f.step(t, H), OK, "{:?}", f.messages());
-            f.reals(&[l.y, l.x, l.x + 1])
-        })
-        .collect()
+    f.run_steps((k0, n, H), (l.u, u_at), &[l.y, l.x, l.x + 1])
 }
 
 #[test]
@@ -140,20 +133,9 @@ fn fmu_state_restore_serialization_and_reset() {
     let (f, _, l) = instance();
     f.init();
     let fresh = run(&f, &l, 0, 100);
-    let s = f.get_state();
-    let a = run(&f, &l, 100, 100);
-    assert_eq!(f.set_reals(&[l.params], &[0.0]), OK);
-    assert_eq!(f.set_state(s), OK);
-    assert_eq!(f.reals(&[l.params]), [0.5], "c restored with the state");
-    assert_eq!(run(&f, &l, 100, 100), a);
-
-    let bytes = f.serialize(s);
+    // c is restored with the state.
     let (g, _, _) = instance();
-    let s2 = g.deserialize(&bytes).unwrap();
-    assert_eq!(g.set_state(s2), OK);
-    assert_eq!(run(&g, &l, 100, 100), a);
-    g.free_state(s2);
-    f.free_state(s);
+    f.state_round_trip(&g, (l.params, 0.0, 0.5), |i| run(i, &l, 100, 100));
 
     assert_eq!(f.reset(), OK);
     assert_eq!(f.set_reals(&[l.u], &[0.0]), OK);
@@ -181,17 +163,13 @@ fn non_finite_and_huge_inputs_leave_the_state_at_its_last_good_value() {
 #[test]
 fn resources_select_the_model() {
     let dir = temp_dir("plant-res");
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/three_state.toml"
-    ))
-    .unwrap();
-    std::fs::write(dir.join("model.toml"), &text).unwrap();
+    let text = include_str!("../../examples/three_state.toml");
+    std::fs::write(dir.join("model.toml"), text).unwrap();
     let d = PlantData::from_resources(&dir).unwrap();
     let (info, vars, l) = describe(&d.model).unwrap();
     assert_eq!((l.nx, l.ny, l.nu, l.np), (3, 2, 2, 1));
     assert_eq!(vars.len(), 2 + 2 + 3 + 3 + 1 + 1);
-    let guid = plant_model::guid(&info, &vars, &text).unwrap();
+    let guid = plant_model::guid(&info, &vars, text).unwrap();
     assert_ne!(guid, paper().1);
     let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     f.init();
@@ -202,10 +180,7 @@ fn resources_select_the_model() {
     assert_eq!(f.reals(&[l.y, l.y + 1]), [x[1], x[2]]);
 
     std::fs::remove_file(dir.join("model.toml")).unwrap();
-    let msgs = Inst::try_new(&API, &guid, Some(&file_uri(&dir)))
-        .err()
-        .unwrap();
-    assert!(msgs.iter().any(|m| m.contains("model.toml")), "{msgs:?}");
+    assert_instantiate_refused(&API, &guid, &dir, &["model.toml"]);
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -23,20 +23,13 @@ fn fig1_run_does_not_warn() {
     let mut u = [0.0];
     let mut y = f.reals(&[l.y]);
     oc.control(&y, &x_hat, &mut u).unwrap();
-    let mut max_abs = [0.0f64; 2];
-    for k in 0..10_000 {
+    checks::no_warning_within(&f, 10_000, ("|x_i|", 2.0), |k| {
         let t = k as f64 * H;
         assert_eq!(f.set_reals(&[l.u], &u), OK);
         assert_eq!(f.step(t, H), OK, "t = {t}: {:?}", f.messages());
         y = f.reals(&[l.y]);
         oc.step(&mut x_hat, &y, &u, H).unwrap();
         oc.control(&y, &x_hat, &mut u).unwrap();
-        let x = f.reals(&[l.x, l.x + 1]);
-        for i in 0..2 {
-            max_abs[i] = max_abs[i].max(x[i].abs());
-        }
-    }
-    eprintln!("Fig. 1: max |x_i| = {max_abs:?}");
-    assert!(max_abs.iter().all(|v| *v < 2.0), "{max_abs:?}");
-    assert!(f.texts(WARNING).is_empty());
+        f.reals(&[l.x, l.x + 1])
+    });
 }

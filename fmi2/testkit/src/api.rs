@@ -99,3 +99,12 @@ macro_rules! fmi_api {
         }
     };
 }
+
+/// Asserts that the symbols `defined` (in any order) are exactly the 34 FMI 2.0 functions.
+pub fn assert_fmi2_functions<'a>(defined: impl IntoIterator<Item = &'a str>, what: &str) {
+    let mut got: Vec<&str> = defined.into_iter().collect();
+    got.sort_unstable();
+    let mut want = fmi2_export::FUNCTION_NAMES.to_vec();
+    want.sort_unstable();
+    assert_eq!(got, want, "{what}");
+}

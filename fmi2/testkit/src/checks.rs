@@ -38,6 +38,46 @@ impl Rng {
     }
 }
 
+/// Marsaglia's xorshift64 (13, 7, 17): the generator of ts-model's random tests, whose seeds
+/// (and so whose cases) were chosen with it.
+pub struct Xorshift(pub u64);
+impl Xorshift {
+    pub fn next_u64(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        self.0 = x;
+        x
+    }
+    /// next_u64() mod n (n = 0 counts as 1).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+}
+
+/// Runs `step(k)` for k in 0..steps (each returns the values to watch after step k), prints
+/// the largest |value_i| as `what`, and asserts that it stays below `bound` and that `f`
+/// logged no warning (the validity-warning tests' Fig. 1 run).
+pub fn no_warning_within(
+    f: &Inst,
+    steps: usize,
+    (what, bound): (&str, f64),
+    mut step: impl FnMut(usize) -> Vec<f64>,
+) {
+    let mut max_abs: Vec<f64> = Vec::new();
+    for k in 0..steps {
+        let v = step(k);
+        max_abs.resize(v.len(), 0.0);
+        for (m, x) in max_abs.iter_mut().zip(&v) {
+            *m = m.max(x.abs());
+        }
+    }
+    eprintln!("Fig. 1: max {what} = {max_abs:?}");
+    assert!(max_abs.iter().all(|v| *v < bound), "{what}: {max_abs:?}");
+    assert!(f.texts(WARNING).is_empty(), "{:?}", f.messages());
+}
+
 fn finite_outputs(t: &Target, i: &Inst) -> Result<Vec<f64>, String> {
     let (s, v) = i.get_reals(&t.real_outputs());
     if s != OK {

@@ -123,3 +123,36 @@ pub fn one_line(stderr: &str, prefix: &str, want: &[&str], what: &str) -> String
     }
     line.to_string()
 }
+
+/// The `tsfmu: warning: ` lines of a tool run that must have succeeded (else its stderr is the
+/// panic message).
+pub fn warning_lines(out: &std::process::Output) -> Vec<String> {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    err.lines()
+        .filter(|l| l.starts_with("tsfmu: warning: "))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Writes `text` with its first `from` replaced by `to` as `dir/name`; `text` must contain
+/// `from` (else the file would not be the edited one).
+pub fn write_edited(dir: &Path, name: &str, text: &str, (from, to): (&str, &str)) {
+    assert!(
+        text.contains(from),
+        "{from:?} is not in the text for {name}"
+    );
+    std::fs::write(dir.join(name), text.replacen(from, to, 1)).unwrap();
+}
+
+/// fmi2Instantiate of `guid` on the resources folder `dir` returns NULL and logs a message that
+/// names every one of `words`.
+pub fn assert_instantiate_refused(api: &Api, guid: &str, dir: &Path, words: &[&str]) {
+    let msgs = Inst::try_new(api, guid, Some(&file_uri(dir)))
+        .err()
+        .expect("fmi2Instantiate must return NULL");
+    assert!(
+        msgs.iter().any(|m| words.iter().all(|w| m.contains(w))),
+        "{msgs:?} lacks {words:?}"
+    );
+}

@@ -168,6 +168,23 @@ impl Inst {
         }
         s
     }
+    /// Steps k = k0..k0 + n of size h at t_k = k h, each with the input `vr` set to `input(t_k)`
+    /// first (all asserting fmi2OK); returns the Reals `watch` after each step.
+    pub fn run_steps(
+        &self,
+        (k0, n, h): (usize, usize, f64),
+        (vr, input): (u32, fn(f64) -> f64),
+        watch: &[u32],
+    ) -> Vec<Vec<f64>> {
+        (k0..k0 + n)
+            .map(|k| {
+                let t = k as f64 * h;
+                assert_eq!(self.set_reals(&[vr], &[input(t)]), OK);
+                assert_eq!(self.step(t, h), OK, "{:?}", self.messages());
+                self.reals(watch)
+            })
+            .collect()
+    }
     pub fn terminate(&self) -> fmi2Status {
         // SAFETY: a live instance.
         unsafe { (self.api.terminate.unwrap())(self.c) }
@@ -289,15 +306,29 @@ impl Inst {
         }
     }
 
-    /// `n` steps of `h` from `t0`, each followed by a read of `vrs`; all statuses must be OK.
-    pub fn run(&self, t0: f64, h: f64, n: usize, vrs: &[u32]) -> Vec<Vec<f64>> {
-        (0..n)
-            .map(|k| {
-                let t = t0 + k as f64 * h;
-                assert_eq!(self.step(t, h), OK, "step at {t}: {:?}", self.messages());
-                self.reals(vrs)
-            })
-            .collect()
+    /// The FMU state taken now continues bit for bit: `cont` (the next steps) gives the same
+    /// values after fmi2SetFMUstate, even though the tunable parameter `vr` was set to `changed`
+    /// in between (it is restored to its value `was`), and in `other` after serialize and
+    /// deserialize. Frees both states; returns the serialized bytes.
+    pub fn state_round_trip(
+        &self,
+        other: &Inst,
+        (vr, changed, was): (u32, f64, f64),
+        cont: impl Fn(&Inst) -> Vec<Vec<f64>>,
+    ) -> Vec<u8> {
+        let s = self.get_state();
+        let a = cont(self);
+        assert_eq!(self.set_reals(&[vr], &[changed]), OK);
+        assert_eq!(self.set_state(s), OK);
+        assert_eq!(self.reals(&[vr]), [was], "restored with the state");
+        assert_eq!(cont(self), a, "after fmi2SetFMUstate");
+        let bytes = self.serialize(s);
+        let s2 = other.deserialize(&bytes).unwrap();
+        assert_eq!(other.set_state(s2), OK);
+        assert_eq!(cont(other), a, "after fmi2DeSerializeFMUstate");
+        other.free_state(s2);
+        self.free_state(s);
+        bytes
     }
 }
 

@@ -27,10 +27,10 @@ pub mod state_bytes;
 pub mod suite;
 pub mod target;
 
-pub use api::{status_name, Api, DISCARD, ERROR, FATAL, OK, WARNING};
+pub use api::{assert_fmi2_functions, status_name, Api, DISCARD, ERROR, FATAL, OK, WARNING};
 pub use files::{
-    assert_resource_refused, assert_unchanged, file_uri, instantiate_on, mkfifo, one_line,
-    snapshot, temp_dir,
+    assert_instantiate_refused, assert_resource_refused, assert_unchanged, file_uri,
+    instantiate_on, mkfifo, one_line, snapshot, temp_dir, warning_lines, write_edited,
 };
 pub use fmi2_export;
 pub use inst::{Callbacks, Inst, UNWRITTEN_BITS};

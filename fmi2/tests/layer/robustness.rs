@@ -370,13 +370,6 @@ fn exactly_the_34_functions_with_their_fmi_signatures() {
         return;
     };
     let text = String::from_utf8_lossy(&out.stdout);
-    let mut syms: Vec<&str> = text
-        .lines()
-        .filter_map(|l| l.split_whitespace().nth(2))
-        .filter(|s| s.starts_with("fmi2"))
-        .collect();
-    syms.sort_unstable();
-    let mut want = fmi2_export::FUNCTION_NAMES.to_vec();
-    want.sort_unstable();
-    assert_eq!(syms, want);
+    let syms = text.lines().filter_map(|l| l.split_whitespace().nth(2));
+    fmi2_testkit::assert_fmi2_functions(syms.filter(|s| s.starts_with("fmi2")), "the test binary");
 }

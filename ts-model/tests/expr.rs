@@ -1,5 +1,6 @@
 //! Expr: values against hand computation, precedence, associativity, errors, no panics.
 
+use fmi2_testkit::checks::Xorshift;
 use std::f64::consts::{E, PI};
 use ts_model::expr::{Expr, ExprError, MAX_NESTING, STACK_SIZE};
 use ts_model::file::parse_model;
@@ -23,35 +24,48 @@ fn err(src: &str, vars: &[&str]) -> ExprError {
     }
 }
 
+/// Each constant expression of the table against its value, exactly.
+fn values(cases: &[(&str, f64)]) {
+    for (src, want) in cases {
+        assert_eq!(c(src), *want, "{src:?}");
+    }
+}
+
 #[test]
 fn numbers() {
-    assert_eq!(c("1"), 1.0);
-    assert_eq!(c("1.5"), 1.5);
-    assert_eq!(c("1e-3"), 0.001);
-    assert_eq!(c("2.5E+2"), 250.0);
-    assert_eq!(c(".25"), 0.25);
-    assert_eq!(c("  7  "), 7.0);
+    values(&[
+        ("1", 1.0),
+        ("1.5", 1.5),
+        ("1e-3", 0.001),
+        ("2.5E+2", 250.0),
+        (".25", 0.25),
+        ("  7  ", 7.0),
+    ]);
 }
 
 #[test]
 fn precedence() {
-    assert_eq!(c("1 + 2 * 3"), 7.0);
-    assert_eq!(c("(1 + 2) * 3"), 9.0);
-    assert_eq!(c("2 * 3 ^ 2"), 18.0);
-    assert_eq!(c("-2 ^ 2"), -4.0); // ^ binds tighter than unary minus
-    assert_eq!(c("(-2) ^ 2"), 4.0);
-    assert_eq!(c("2 ^ -1"), 0.5);
-    assert_eq!(c("1 - 2 * -3"), 7.0);
-    assert_eq!(c("8 / 2 * 4"), 16.0);
-    assert_eq!(c("--3"), 3.0);
-    assert_eq!(c("+3 - +1"), 2.0);
+    values(&[
+        ("1 + 2 * 3", 7.0),
+        ("(1 + 2) * 3", 9.0),
+        ("2 * 3 ^ 2", 18.0),
+        ("-2 ^ 2", -4.0), // ^ binds tighter than unary minus
+        ("(-2) ^ 2", 4.0),
+        ("2 ^ -1", 0.5),
+        ("1 - 2 * -3", 7.0),
+        ("8 / 2 * 4", 16.0),
+        ("--3", 3.0),
+        ("+3 - +1", 2.0),
+    ]);
 }
 
 #[test]
 fn associativity() {
-    assert_eq!(c("10 - 4 - 3"), 3.0); // left
-    assert_eq!(c("64 / 4 / 2"), 8.0); // left
-    assert_eq!(c("2 ^ 3 ^ 2"), 512.0); // right: 2^9, not 8^2 = 64
+    values(&[
+        ("10 - 4 - 3", 3.0),  // left
+        ("64 / 4 / 2", 8.0),  // left
+        ("2 ^ 3 ^ 2", 512.0), // right: 2^9, not 8^2 = 64
+    ]);
     assert_eq!(ev("a - b - c", &["a", "b", "c"], &[10.0, 4.0, 3.0]), 3.0);
     assert_eq!(ev("a ^ b ^ c", &["a", "b", "c"], &[2.0, 3.0, 2.0]), 512.0);
 }
@@ -61,31 +75,17 @@ fn constants_and_functions() {
     assert_eq!(c("pi"), PI);
     assert_eq!(c("e"), E);
     let x = 0.7_f64;
+    // One family a line.
+    #[rustfmt::skip]
     let cases: &[(&str, f64)] = &[
-        ("sin(k)", x.sin()),
-        ("cos(k)", x.cos()),
-        ("tan(k)", x.tan()),
-        ("asin(k)", x.asin()),
-        ("acos(k)", x.acos()),
-        ("atan(k)", x.atan()),
-        ("atan2(k, -1)", x.atan2(-1.0)),
-        ("sinh(k)", x.sinh()),
-        ("cosh(k)", x.cosh()),
-        ("tanh(k)", x.tanh()),
-        ("exp(k)", x.exp()),
-        ("ln(k)", x.ln()),
-        ("log(k)", x.ln()),
-        ("log10(k)", x.log10()),
-        ("sqrt(k)", x.sqrt()),
-        ("abs(-k)", x),
-        ("sign(-k)", -1.0),
-        ("sign(k - k)", 0.0),
-        ("min(k, 0.2)", 0.2),
-        ("max(k, 0.2)", x),
-        ("min(3, k, 1)", x),
-        ("pow(k, 3)", x.powf(3.0)),
-        ("floor(k + 2)", 2.0),
-        ("ceil(k + 2)", 3.0),
+        ("sin(k)", x.sin()), ("cos(k)", x.cos()), ("tan(k)", x.tan()),
+        ("asin(k)", x.asin()), ("acos(k)", x.acos()), ("atan(k)", x.atan()), ("atan2(k, -1)", x.atan2(-1.0)),
+        ("sinh(k)", x.sinh()), ("cosh(k)", x.cosh()), ("tanh(k)", x.tanh()),
+        ("exp(k)", x.exp()), ("ln(k)", x.ln()), ("log(k)", x.ln()), ("log10(k)", x.log10()),
+        ("sqrt(k)", x.sqrt()), ("pow(k, 3)", x.powf(3.0)),
+        ("abs(-k)", x), ("sign(-k)", -1.0), ("sign(k - k)", 0.0),
+        ("min(k, 0.2)", 0.2), ("max(k, 0.2)", x), ("min(3, k, 1)", x),
+        ("floor(k + 2)", 2.0), ("ceil(k + 2)", 3.0),
     ];
     for (src, want) in cases {
         let got = ev(src, &["k"], &[x]);
@@ -236,13 +236,8 @@ fn random_strings_never_panic() {
         "x", "y", "1", "2.5", "1e3", "e", "pi", "+", "-", "*", "/", "^", "(", ")", ",", " ", "sin",
         "atan2", "min", "max", "sqrt", ".", "1e", "é", "$", "q", "(", ")",
     ];
-    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut rng = Xorshift(0x9e37_79b9_7f4a_7c15);
+    let mut next = || rng.next_u64();
     let mut compiled = 0;
     for _ in 0..20_000 {
         let len = (next() % 16) as usize;
@@ -263,13 +258,10 @@ fn random_strings_never_panic() {
 /// order: compiled evaluation (folding, operand fusion, register top) must agree bit for bit.
 #[test]
 fn random_expressions_match_direct_evaluation() {
-    struct Gen(u64);
+    struct Gen(Xorshift);
     impl Gen {
-        fn next(&mut self, n: u64) -> u64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            self.0 % n
+        fn next(&mut self, n: usize) -> usize {
+            self.0.below(n)
         }
         fn expr(&mut self, depth: u32, x: f64, y: f64) -> (String, f64) {
             if depth == 0 || self.next(4) == 0 {
@@ -303,7 +295,7 @@ fn random_expressions_match_direct_evaluation() {
             }
         }
     }
-    let mut g = Gen(0x2545_f491_4f6c_dd1d);
+    let mut g = Gen(Xorshift(0x2545_f491_4f6c_dd1d));
     for case in 0..3000 {
         let (x, y) = (0.7 + case as f64 * 1e-3, -1.3);
         let (src, want) = g.expr(5, x, y);

@@ -1,40 +1,31 @@
 //! parse_model on damaged model files: always an error or a model, never a panic or a hang.
 
+use fmi2_testkit::checks::Xorshift;
 use ts_model::file::parse_model;
 use ts_model::PAPER_EXAMPLE_TOML;
 
 const THREE: &str = include_str!("../../examples/three_state.toml");
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self, n: usize) -> usize {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 % n.max(1) as u64) as usize
-    }
-}
-
-fn mutate(text: &str, rng: &mut Rng) -> String {
+fn mutate(text: &str, rng: &mut Xorshift) -> String {
     let mut chars: Vec<char> = text.chars().collect();
     let alphabet: Vec<char> = "[]{}\"'=,.#\n -+e0123456789xzAnaninf".chars().collect();
-    for _ in 0..1 + rng.next(3) {
-        let at = rng.next(chars.len());
-        match rng.next(4) {
+    for _ in 0..1 + rng.below(3) {
+        let at = rng.below(chars.len());
+        match rng.below(4) {
             0 => {
-                let end = (at + 1 + rng.next(12)).min(chars.len());
+                let end = (at + 1 + rng.below(12)).min(chars.len());
                 chars.drain(at..end);
             }
-            1 => chars.insert(at, alphabet[rng.next(alphabet.len())]),
+            1 => chars.insert(at, alphabet[rng.below(alphabet.len())]),
             2 => {
                 let i = at.min(chars.len() - 1);
-                chars[i] = alphabet[rng.next(alphabet.len())];
+                chars[i] = alphabet[rng.below(alphabet.len())];
             }
             _ => {
                 // Duplicate a line (duplicate keys, repeated tables).
                 let s: String = chars.iter().collect();
                 let lines: Vec<&str> = s.lines().collect();
-                let k = rng.next(lines.len());
+                let k = rng.below(lines.len());
                 let mut out: Vec<&str> = lines.clone();
                 out.insert(k, lines[k]);
                 chars = out.join("\n").chars().collect();
@@ -46,7 +37,7 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 
 #[test]
 fn damaged_files_give_errors_not_panics() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut rng = Xorshift(0x1234_5678_9abc_def1);
     let (mut ok, mut errors) = (0, 0);
     for k in 0..2000 {
         let base = if k % 2 == 0 {

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use ts_model::file::parse_model;
 use ts_model::psi::max_psi;
-use ts_model::TsModel;
+use ts_model::{Schedule, TsModel};
 
 const TEXT: &str = include_str!("../../examples/three_state.toml");
 
@@ -34,14 +34,10 @@ fn psi_is_zero() {
 
 #[test]
 fn open_loop_unstable() {
-    let m = model();
-    let mut h = vec![0.0; m.s()];
-    m.memberships_into(&[0.0, 0.0], &mut h);
-    let a0 = m
-        .rules
-        .iter()
-        .zip(&h)
-        .fold(DMatrix::zeros(3, 3), |acc, (r, hi)| acc + &r.a * *hi);
+    // z = y here, so the schedule at y = 0 gives A(0) = sum_i h_i(0) A_i.
+    let mut sched = Schedule::new(&model()).unwrap();
+    sched.update(&[0.0, 0.0]).unwrap();
+    let a0 = DMatrix::from_row_slice(3, 3, sched.az());
     let max_re = a0
         .complex_eigenvalues()
         .iter()

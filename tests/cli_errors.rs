@@ -4,7 +4,7 @@
 //! .fmu, design.json, CSV or PNG, no temporary file); a failed export keeps the previous FMUs
 //! byte for byte.
 
-use fmi2_testkit::{assert_unchanged, one_line, snapshot};
+use fmi2_testkit::{assert_unchanged, one_line, snapshot, write_edited};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -47,55 +47,32 @@ fn ok(dir: &Path, args: &[&str]) {
 fn malformed_model_files_name_the_file_field_and_line() {
     let d = scratch("model");
     fs::write(d.join("syntax.toml"), "name = \"x\"\nstates = [\n").unwrap();
-    fails(
-        &d,
-        &["design", "syntax.toml", "--out", "design.json"],
-        &["syntax.toml", "states", "line 2"],
-    );
-
-    let size = PAPER.replace(
+    let size = (
         "A = [[-1.0, 2.0], [1.0, 4.0]]",
         "A = [[-1.0, 2.0, 3.0], [1.0, 4.0, 5.0]]",
     );
-    assert_ne!(size, PAPER);
-    fs::write(d.join("size.toml"), size).unwrap();
-    fails(
-        &d,
-        &["design", "size.toml", "--out", "design.json"],
-        &["size.toml", "rules[0].A", "2x2", "2x3"],
-    );
+    write_edited(&d, "size.toml", PAPER, size);
+    let unknown = ("lambda = 10.0", "lambda = 10.0\nlamda = 3.0");
+    write_edited(&d, "unknown.toml", PAPER, unknown);
+    write_edited(&d, "nan.toml", PAPER, ("alpha = 16.0", "alpha = nan"));
+    fs::write(d.join("binary.toml"), [0xff, 0xfe, 0x00, 0x41]).unwrap();
+    // `tsfmu design FILE --out design.json`: what the one error line names.
+    let designs: [(&str, &[&str]); 6] = [
+        ("syntax.toml", &["states", "line 2"]),
+        ("size.toml", &["rules[0].A", "2x2", "2x3"]),
+        ("unknown.toml", &["lamda", "unknown field"]),
+        ("nan.toml", &["alpha"]),
+        ("no-such-model.toml", &[]),
+        ("binary.toml", &[]),
+    ];
+    for (file, words) in designs {
+        let want: Vec<&str> = std::iter::once(file).chain(words.iter().copied()).collect();
+        fails(&d, &["design", file, "--out", "design.json"], &want);
+    }
     fails(
         &d,
         &["export", "size.toml", "--out", "fmus"],
         &["size.toml", "rules[0].A"],
-    );
-
-    let unknown = PAPER.replace("lambda = 10.0", "lambda = 10.0\nlamda = 3.0");
-    fs::write(d.join("unknown.toml"), unknown).unwrap();
-    fails(
-        &d,
-        &["design", "unknown.toml", "--out", "design.json"],
-        &["unknown.toml", "lamda", "unknown field"],
-    );
-
-    let nan = PAPER.replace("alpha = 16.0", "alpha = nan");
-    fs::write(d.join("nan.toml"), nan).unwrap();
-    fails(
-        &d,
-        &["design", "nan.toml", "--out", "design.json"],
-        &["nan.toml", "alpha"],
-    );
-
-    fails(
-        &d,
-        &["design", "no-such-model.toml", "--out", "design.json"],
-        &["no-such-model.toml"],
-    );
-    fs::write(d.join("binary.toml"), [0xff, 0xfe, 0x00, 0x41]).unwrap();
-    fails(
-        &d,
-        &["design", "binary.toml", "--out", "design.json"],
-        &["binary.toml"],
     );
 }
 

@@ -346,11 +346,7 @@ fn export_refuses_gains_its_certificate_does_not_prove() {
     .output()
     .unwrap();
     let err = text(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    let w: Vec<&str> = err
-        .lines()
-        .filter(|l| l.starts_with("tsfmu: warning:"))
-        .collect();
+    let w = fmi2_testkit::warning_lines(&o);
     assert_eq!(w.len(), 1, "{err}");
     assert!(
         w[0].contains("uncertified") && w[0].contains("K1[1,2]"),

@@ -4,7 +4,7 @@
 //! --step 0` wrote four files before it refused the step). Every run has a timeout, so that a
 //! regression fails instead of hanging the suite.
 
-use fmi2_testkit::{assert_unchanged, one_line, snapshot};
+use fmi2_testkit::{assert_unchanged, one_line, snapshot, write_edited};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -71,16 +71,9 @@ fn ok(dir: &Path, args: &[&str]) {
 fn fifo_model_and_design_files_are_refused_at_once() {
     let d = scratch("fifo");
     fmi2_testkit::mkfifo(&d.join("m.toml"));
-    fails(
-        &d,
-        &["design", "m.toml", "--out", "design.json"],
-        &["m.toml", "FIFO"],
-    );
-    fails(
-        &d,
-        &["export", "m.toml", "--out", "fmus"],
-        &["m.toml", "FIFO"],
-    );
+    for (command, out) in [("design", "design.json"), ("export", "fmus")] {
+        fails(&d, &[command, "m.toml", "--out", out], &["m.toml", "FIFO"]);
+    }
     fs::write(d.join("paper.toml"), PAPER).unwrap();
     fs::rename(d.join("m.toml"), d.join("design.json")).unwrap();
     fails(
@@ -101,13 +94,8 @@ fn fifo_model_and_design_files_are_refused_at_once() {
 #[test]
 fn control_characters_are_refused_by_design_naming_the_field() {
     let d = scratch("control");
-    let bad = PAPER.replacen(
-        "description = \"Example",
-        "description = \"Ex\\u0001ample",
-        1,
-    );
-    assert_ne!(bad, PAPER);
-    fs::write(d.join("bad.toml"), bad).unwrap();
+    let bad = ("description = \"Example", "description = \"Ex\\u0001ample");
+    write_edited(&d, "bad.toml", PAPER, bad);
     fails(
         &d,
         &["design", "bad.toml", "--out", "design.json"],

@@ -8,7 +8,7 @@
 
 use tsfmu::cosim as simulate;
 
-use simulate::{simulate, Coupling, SimOptions, Source};
+use simulate::{simulate, Coupling, SimOptions, Source, Trajectory};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -252,6 +252,25 @@ fn by_hand(
     (x, u)
 }
 
+/// The fixture's run on the grid (step, stop), with start values for the plant and the
+/// controller by name.
+fn run_with(
+    (step, stop): (f64, f64),
+    plant: &[(&str, f64)],
+    controller: &[(&str, f64)],
+) -> anyhow::Result<Trajectory> {
+    let named = |v: &[(&str, f64)]| v.iter().map(|(n, x)| (n.to_string(), *x)).collect();
+    let opts = SimOptions {
+        step,
+        stop,
+        overrides_plant: named(plant),
+        overrides_controller: named(controller),
+        ..SimOptions::default()
+    };
+    let (c, p) = fixture();
+    simulate(c, p, &opts)
+}
+
 #[test]
 fn real_fmus_give_the_hand_computed_loop_for_both_couplings() {
     let (c, p) = fixture();
@@ -296,15 +315,8 @@ fn real_fmus_give_the_hand_computed_loop_for_both_couplings() {
 
 #[test]
 fn start_values_reach_the_fmus() {
-    let (c, p) = fixture();
-    let opts = SimOptions {
-        step: 0.05,
-        stop: 0.5,
-        overrides_plant: vec![("x0[1]".into(), -2.0)],
-        overrides_controller: vec![("g".into(), 1.5), ("z0".into(), 0.0), ("d".into(), 0.0)],
-        ..SimOptions::default()
-    };
-    let traj = simulate(c, p, &opts).unwrap();
+    let controller = [("g", 1.5), ("z0", 0.0), ("d", 0.0)];
+    let traj = run_with((0.05, 0.5), &[("x0[1]", -2.0)], &controller).unwrap();
     let (x, u) = by_hand(Coupling::GaussSeidel, 0.05, 10, -2.0, 0.0, 1.5, 0.0);
     assert_eq!(traj.get(Source::Plant, "x[1]").unwrap(), &x[..]);
     assert_eq!(traj.get(Source::Controller, "u[1]").unwrap(), &u[..]);
@@ -316,14 +328,8 @@ fn start_values_reach_the_fmus() {
 
 #[test]
 fn an_error_status_names_the_fmu_the_function_t_and_what_the_fmu_said() {
-    let (c, p) = fixture();
-    let opts = SimOptions {
-        step: 0.1,
-        stop: 1.0,
-        overrides_plant: vec![("fail_at".into(), 0.25)],
-        ..SimOptions::default()
-    };
-    let e = format!("{:#}", simulate(c, p, &opts).unwrap_err());
+    let e = run_with((0.1, 1.0), &[("fail_at", 0.25)], &[]).unwrap_err();
+    let e = format!("{e:#}");
     let t = 3.0 * 0.1;
     assert!(e.contains("plant FMU") && e.contains("plant.fmu"), "{e}");
     assert!(
@@ -342,15 +348,9 @@ fn an_error_status_names_the_fmu_the_function_t_and_what_the_fmu_said() {
 /// FMUs warn when the state leaves the region or h exceeds h_max).
 #[test]
 fn a_warning_status_is_printed_and_the_run_goes_on() {
-    let (c, p) = fixture();
-    let opts = SimOptions {
-        step: 0.1,
-        stop: 1.0,
-        overrides_plant: vec![("warn_at".into(), 0.45)],
-        ..SimOptions::default()
-    };
-    let traj = simulate(c, p, &opts).unwrap();
+    let traj = run_with((0.1, 1.0), &[("warn_at", 0.45)], &[]).unwrap();
     assert_eq!(traj.len(), 11);
+    let (c, p) = fixture();
     // Through the CLI: one line per warning step (t = 0.5 .. 0.9), on stderr.
     let out = Command::new(env!("CARGO_BIN_EXE_tsfmu"))
         .arg("simulate")
@@ -367,11 +367,7 @@ fn a_warning_status_is_printed_and_the_run_goes_on() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    let lines: Vec<&str> = err
-        .lines()
-        .filter(|l| l.starts_with("tsfmu: warning: "))
-        .collect();
+    let lines = fmi2_testkit::warning_lines(&out);
     assert_eq!(lines.len(), 5, "{err}");
     assert!(
         lines[0].contains("plant FMU") && lines[0].contains("fixture plant warns at t = 0.5"),
@@ -389,12 +385,9 @@ fn a_warning_status_is_printed_and_the_run_goes_on() {
 
 #[test]
 fn a_non_settable_start_value_is_refused_by_name() {
-    let (c, p) = fixture();
-    let opts = SimOptions {
-        overrides_controller: vec![("z".into(), 1.0)],
-        ..SimOptions::default()
-    };
-    let e = format!("{:#}", simulate(c, p, &opts).unwrap_err());
+    let d = SimOptions::default();
+    let e = run_with((d.step, d.stop), &[], &[("z", 1.0)]).unwrap_err();
+    let e = format!("{e:#}");
     assert!(
         e.contains("controller FMU") && e.contains("`z`") && e.contains("causality local"),
         "{e}"

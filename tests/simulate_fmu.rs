@@ -107,15 +107,24 @@ fn err(c: &Path, p: &Path, opts: &SimOptions) -> String {
     format!("{:#}", simulate(c, p, opts).unwrap_err())
 }
 
+/// The error of a run with `opts` that must fail: it names every one of `words`.
+fn refused_by(c: &Path, p: &Path, opts: &SimOptions, words: &[&str]) {
+    let e = err(c, p, opts);
+    for w in words {
+        assert!(e.contains(w), "{w:?} is not in: {e}");
+    }
+}
+
+/// [`refused_by`] with the default options.
+fn refused(c: &Path, p: &Path, words: &[&str]) {
+    refused_by(c, p, &SimOptions::default(), words);
+}
+
 #[test]
 fn a_missing_file_is_named() {
     let (c, _) = pair("missing", PLANT, CONTROLLER);
     let nowhere = dir().join("nowhere.fmu");
-    let e = err(&c, &nowhere, &SimOptions::default());
-    assert!(
-        e.contains("plant FMU") && e.contains("nowhere.fmu") && e.contains("no such file"),
-        "{e}"
-    );
+    refused(&c, &nowhere, &["plant FMU", "nowhere.fmu", "no such file"]);
 }
 
 #[test]
@@ -123,12 +132,10 @@ fn a_file_that_is_not_a_zip_is_named() {
     let (_, p) = pair("notzip", PLANT, CONTROLLER);
     let text = dir().join("text.fmu");
     std::fs::write(&text, "this is not a zip archive\n").unwrap();
-    let e = err(&text, &p, &SimOptions::default());
-    assert!(
-        e.contains("controller FMU")
-            && e.contains("text.fmu")
-            && e.contains("not a readable FMI 2.0 FMU"),
-        "{e}"
+    refused(
+        &text,
+        &p,
+        &["controller FMU", "text.fmu", "not a readable FMI 2.0 FMU"],
     );
 }
 
@@ -137,11 +144,7 @@ fn model_exchange_only_is_refused() {
     let (c, _) = pair("me", PLANT, CONTROLLER);
     let p = dir().join("me_only.fmu");
     write_fmu(&p, &model_description("plant", PLANT, false), None);
-    let e = err(&c, &p, &SimOptions::default());
-    assert!(
-        e.contains("me_only.fmu") && e.contains("no CoSimulation interface"),
-        "{e}"
-    );
+    refused(&c, &p, &["me_only.fmu", "no CoSimulation interface"]);
 }
 
 #[test]
@@ -149,12 +152,16 @@ fn a_missing_coupling_variable_is_named_before_loading_binaries() {
     // The controller reads y[1] but this plant only outputs x[1].
     let plant = &[("u[1]", "input", None), ("x[1]", "output", None)];
     let (c, p) = pair("novar", plant, CONTROLLER);
-    let e = err(&c, &p, &SimOptions::default());
-    assert!(
-        e.contains("input `y[1]`") && e.contains("controller FMU") && e.contains("plant FMU"),
-        "{e}"
+    refused(
+        &c,
+        &p,
+        &[
+            "input `y[1]`",
+            "controller FMU",
+            "plant FMU",
+            "its outputs: x[1]",
+        ],
     );
-    assert!(e.contains("its outputs: x[1]"), "{e}");
     // The plant reads u[2], which the controller does not produce.
     let plant = &[
         ("u[1]", "input", None),
@@ -162,11 +169,7 @@ fn a_missing_coupling_variable_is_named_before_loading_binaries() {
         ("y[1]", "output", None),
     ];
     let (c, p) = pair("novar2", plant, CONTROLLER);
-    let e = err(&c, &p, &SimOptions::default());
-    assert!(
-        e.contains("input `u[2]`") && e.contains("u[1], x_hat[1]"),
-        "{e}"
-    );
+    refused(&c, &p, &["input `u[2]`", "u[1], x_hat[1]"]);
 }
 
 #[test]
@@ -177,37 +180,41 @@ fn start_values_are_checked_against_the_model_description() {
         overrides_controller: ctrl.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
         ..SimOptions::default()
     };
-    let e = err(&c, &p, &with(&[("x0[3]", 1.0)], &[]));
-    assert!(
-        e.contains("no variable `x0[3]`") && e.contains("settable start values: u[1], x0[1]"),
-        "{e}"
+    refused_by(
+        &c,
+        &p,
+        &with(&[("x0[3]", 1.0)], &[]),
+        &["no variable `x0[3]`", "settable start values: u[1], x0[1]"],
     );
-    let e = err(&c, &p, &with(&[], &[("x_hat[1]", 1.0)]));
-    assert!(
-        e.contains("cannot set start value of `x_hat[1]`") && e.contains("causality output"),
-        "{e}"
+    refused_by(
+        &c,
+        &p,
+        &with(&[], &[("x_hat[1]", 1.0)]),
+        &["cannot set start value of `x_hat[1]`", "causality output"],
     );
-    let e = err(&c, &p, &with(&[], &[("alpha", f64::NAN)]));
-    assert!(e.contains("`alpha` must be finite"), "{e}");
+    refused_by(
+        &c,
+        &p,
+        &with(&[], &[("alpha", f64::NAN)]),
+        &["`alpha` must be finite"],
+    );
     // Valid names pass the check and the run fails later, at the missing binary.
-    let e = err(&c, &p, &with(&[("x0[1]", 0.5)], &[("alpha", 16.0)]));
-    assert!(
-        e.contains("cannot load its binary") && e.contains("plant.so"),
-        "{e}"
+    refused_by(
+        &c,
+        &p,
+        &with(&[("x0[1]", 0.5)], &[("alpha", 16.0)]),
+        &["cannot load its binary", "plant.so"],
     );
 }
 
 #[test]
 fn a_missing_or_bogus_binary_is_reported_with_the_fmu() {
     let (c, p) = pair("nobin", PLANT, CONTROLLER);
-    let e = err(&c, &p, &SimOptions::default());
-    assert!(
-        e.contains("plant FMU") && e.contains("nobin_plant.fmu"),
-        "{e}"
-    );
-    assert!(
-        e.contains("binaries/linux64/plant.so"),
-        "names the binary it looked for: {e}"
+    // It names the binary it looked for.
+    refused(
+        &c,
+        &p,
+        &["plant FMU", "nobin_plant.fmu", "binaries/linux64/plant.so"],
     );
 
     let bogus = dir().join("bogus_plant.fmu");
@@ -217,11 +224,7 @@ fn a_missing_or_bogus_binary_is_reported_with_the_fmu() {
         &md,
         Some(("binaries/linux64/plant.so", b"not an ELF file")),
     );
-    let e = err(&c, &bogus, &SimOptions::default());
-    assert!(
-        e.contains("bogus_plant.fmu") && e.contains("cannot load its binary"),
-        "{e}"
-    );
+    refused(&c, &bogus, &["bogus_plant.fmu", "cannot load its binary"]);
 }
 
 #[test]
@@ -254,15 +257,19 @@ fn integer_and_boolean_start_values_must_fit_their_type() {
         overrides_controller: vec![(name.to_string(), v)],
         ..SimOptions::default()
     };
-    let e = err(&c, &p, &with("i_mode", 0.5));
-    assert!(
-        e.contains("`i_mode` is an Integer") && e.contains("0.5"),
-        "{e}"
+    refused_by(
+        &c,
+        &p,
+        &with("i_mode", 0.5),
+        &["`i_mode` is an Integer", "0.5"],
     );
-    let e = err(&c, &p, &with("i_mode", 3e9));
-    assert!(e.contains("`i_mode` is an Integer"), "{e}");
-    let e = err(&c, &p, &with("b_on", 2.0));
-    assert!(e.contains("`b_on` is a Boolean, give 0 or 1"), "{e}");
+    refused_by(&c, &p, &with("i_mode", 3e9), &["`i_mode` is an Integer"]);
+    refused_by(
+        &c,
+        &p,
+        &with("b_on", 2.0),
+        &["`b_on` is a Boolean, give 0 or 1"],
+    );
     // Values that fit pass the check (and the run stops at the missing binary).
     for (n, v) in [("i_mode", -3.0), ("b_on", 1.0)] {
         let e = err(&c, &p, &with(n, v));

@@ -19,12 +19,17 @@ fn vars(inputs: &[(&str, u32)], outputs: &[(&str, u32)]) -> Variables {
     }
 }
 
+/// The dynamics of one in-memory slave: vr 0 is its one input, the other vrs its outputs.
+trait Dynamics {
+    fn set_input(&mut self, v: f64);
+    fn output(&self, vr: u32) -> Option<f64>;
+    fn step(&mut self, t: f64, h: f64) -> Result<()>;
+}
+
 /// x_{k+1} = x_k + h u; outputs y[1] = x[1] = x. vr 0: u[1], 1: y[1], 2: x[1].
 struct Integrator {
     x: f64,
     u: f64,
-    vars: Variables,
-    log: Log,
     steps: Vec<(f64, f64)>,
 }
 
@@ -35,69 +40,84 @@ struct Latch {
     y: f64,
     g: f64,
     d: f64,
-    vars: Variables,
-    log: Log,
     fail_at: Option<f64>,
 }
 
-impl Slave for Integrator {
-    fn label(&self) -> &str {
-        "plant FMU mem"
+impl Dynamics for Integrator {
+    fn set_input(&mut self, v: f64) {
+        self.u = v;
     }
-    fn variables(&self) -> &Variables {
-        &self.vars
+    fn output(&self, vr: u32) -> Option<f64> {
+        matches!(vr, 1 | 2).then_some(self.x)
     }
-    fn init(&mut self, _: f64, _: f64) -> Result<()> {
-        self.log.borrow_mut().push("plant.init".into());
-        Ok(())
-    }
-    fn set_real(&mut self, vrs: &[u32], v: &[f64]) -> Result<()> {
-        self.log.borrow_mut().push("plant.set".into());
-        for (r, v) in vrs.iter().zip(v) {
-            match r {
-                0 => self.u = *v,
-                _ => bail!("vr {r} is not an input"),
-            }
-        }
-        Ok(())
-    }
-    fn get_real(&mut self, vrs: &[u32], v: &mut [f64]) -> Result<()> {
-        for (r, v) in vrs.iter().zip(v.iter_mut()) {
-            *v = match r {
-                1 | 2 => self.x,
-                _ => bail!("vr {r} is not an output"),
-            };
-        }
-        Ok(())
-    }
-    fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        self.log.borrow_mut().push("plant.do_step".into());
+    fn step(&mut self, t: f64, h: f64) -> Result<()> {
         self.steps.push((t, h));
         self.x += h * self.u;
         Ok(())
     }
-    fn terminate(&mut self) -> Result<()> {
-        self.log.borrow_mut().push("plant.terminate".into());
+}
+
+impl Dynamics for Latch {
+    fn set_input(&mut self, v: f64) {
+        self.y = v;
+    }
+    fn output(&self, vr: u32) -> Option<f64> {
+        match vr {
+            1 => Some(-self.g * self.z - self.d * self.y),
+            2 => Some(self.z),
+            _ => None,
+        }
+    }
+    fn step(&mut self, t: f64, _h: f64) -> Result<()> {
+        if self.fail_at == Some(t) {
+            bail!("status fmi2Error");
+        }
+        self.z = self.y;
         Ok(())
     }
 }
 
-impl Slave for Latch {
+/// A slave in memory: its dynamics, and each call logged as "<role>.<call>".
+struct Mem<D> {
+    role: &'static str,
+    label: String,
+    vars: Variables,
+    log: Log,
+    dy: D,
+}
+
+impl<D> Mem<D> {
+    /// `role` with its input (vr 0) and its two outputs (vrs 1 and 2).
+    fn new(role: &'static str, (input, outputs): (&str, [&str; 2]), log: &Log, dy: D) -> Self {
+        Mem {
+            role,
+            label: format!("{role} FMU mem"),
+            vars: vars(&[(input, 0)], &[(outputs[0], 1), (outputs[1], 2)]),
+            log: log.clone(),
+            dy,
+        }
+    }
+    fn note(&self, call: &str) {
+        self.log.borrow_mut().push(format!("{}.{call}", self.role));
+    }
+}
+
+impl<D: Dynamics> Slave for Mem<D> {
     fn label(&self) -> &str {
-        "controller FMU mem"
+        &self.label
     }
     fn variables(&self) -> &Variables {
         &self.vars
     }
     fn init(&mut self, _: f64, _: f64) -> Result<()> {
-        self.log.borrow_mut().push("controller.init".into());
+        self.note("init");
         Ok(())
     }
     fn set_real(&mut self, vrs: &[u32], v: &[f64]) -> Result<()> {
-        self.log.borrow_mut().push("controller.set".into());
+        self.note("set");
         for (r, v) in vrs.iter().zip(v) {
             match r {
-                0 => self.y = *v,
+                0 => self.dy.set_input(*v),
                 _ => bail!("vr {r} is not an input"),
             }
         }
@@ -105,24 +125,21 @@ impl Slave for Latch {
     }
     fn get_real(&mut self, vrs: &[u32], v: &mut [f64]) -> Result<()> {
         for (r, v) in vrs.iter().zip(v.iter_mut()) {
-            *v = match r {
-                1 => -self.g * self.z - self.d * self.y,
-                2 => self.z,
-                _ => bail!("vr {r} is not an output"),
+            let Some(out) = self.dy.output(*r) else {
+                bail!("vr {r} is not an output");
             };
+            *v = out;
         }
         Ok(())
     }
-    fn do_step(&mut self, t: f64, _h: f64) -> Result<()> {
-        if self.fail_at == Some(t) {
-            bail!("status fmi2Error");
-        }
-        self.log.borrow_mut().push("controller.do_step".into());
-        self.z = self.y;
+    /// A failing step is not logged (the run stops there).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        self.dy.step(t, h)?;
+        self.note("do_step");
         Ok(())
     }
     fn terminate(&mut self) -> Result<()> {
-        self.log.borrow_mut().push("controller.terminate".into());
+        self.note("terminate");
         Ok(())
     }
 }
@@ -131,24 +148,22 @@ const X0: f64 = 1.0;
 const Z0: f64 = 0.25;
 const G: f64 = 2.0;
 
-fn pair(d: f64) -> (Integrator, Latch, Log) {
+fn pair(d: f64) -> (Mem<Integrator>, Mem<Latch>, Log) {
     let log: Log = Rc::default();
     let plant = Integrator {
         x: X0,
         u: f64::NAN,
-        vars: vars(&[("u[1]", 0)], &[("y[1]", 1), ("x[1]", 2)]),
-        log: log.clone(),
         steps: Vec::new(),
     };
+    let plant = Mem::new("plant", ("u[1]", ["y[1]", "x[1]"]), &log, plant);
     let ctrl = Latch {
         z: Z0,
         y: f64::NAN,
         g: G,
         d,
-        vars: vars(&[("y[1]", 0)], &[("u[1]", 1), ("x_hat[1]", 2)]),
-        log: log.clone(),
         fail_at: None,
     };
+    let ctrl = Mem::new("controller", ("y[1]", ["u[1]", "x_hat[1]"]), &log, ctrl);
     (plant, ctrl, log)
 }
 
@@ -170,20 +185,34 @@ fn xs(traj: &simulate::Trajectory) -> Vec<f64> {
     traj.get(Source::Plant, "x[1]").unwrap().to_vec()
 }
 
-#[test]
-fn gauss_seidel_matches_the_hand_computed_loop() {
-    let (h, d) = (0.1, 0.5);
+/// Ten steps of h with feed-through d: the master's x[1] and u[1] are the hand-computed ones
+/// (returned: the trajectory and x). By hand: u_0 = -g z0 - d x0; x_{k+1} = x_k + h_k u_k;
+/// u_{k+1} = -g z_{k+1} - d x_{k+1}, where the controller latched z_{k+1} = y during its step:
+/// x_{k+1} with Gauss-Seidel, x_k with Jacobi (a one-step delay Gauss-Seidel does not have).
+fn matches_by_hand(h: f64, d: f64, coupling: Coupling) -> (simulate::Trajectory, Vec<f64>) {
     let (mut p, mut c, _) = pair(d);
-    let traj = run(&mut p, &mut c, &opts(h, 1.0, Coupling::GaussSeidel)).unwrap();
-    // By hand: u_0 = -g z0 - d x0; x_{k+1} = x_k + h_k u_k; the controller latches y = x_{k+1}
-    // during the step, so u_{k+1} = -g x_{k+1} - d x_{k+1}.
+    let traj = run(&mut p, &mut c, &opts(h, 1.0, coupling)).unwrap();
     let (mut x, mut u) = (vec![X0], vec![-G * Z0 - d * X0]);
     for k in 0..10 {
         x.push(x[k] + h_k(h, k) * u[k]);
-        u.push(-G * x[k + 1] - d * x[k + 1]);
+        let z = match coupling {
+            Coupling::GaussSeidel => x[k + 1],
+            Coupling::Jacobi => x[k],
+        };
+        u.push(-G * z - d * x[k + 1]);
     }
-    assert_eq!(xs(&traj), x);
-    assert_eq!(traj.get(Source::Controller, "u[1]").unwrap(), &u[..]);
+    assert_eq!(xs(&traj), x, "{coupling:?}");
+    assert_eq!(
+        traj.get(Source::Controller, "u[1]").unwrap(),
+        &u[..],
+        "{coupling:?}"
+    );
+    (traj, x)
+}
+
+#[test]
+fn gauss_seidel_matches_the_hand_computed_loop() {
+    let (traj, x) = matches_by_hand(0.1, 0.5, Coupling::GaussSeidel);
     // x_hat = z: z0, then the latched x_{k+1}.
     let z: Vec<f64> = std::iter::once(Z0).chain(x[1..].iter().copied()).collect();
     assert_eq!(traj.get(Source::Controller, "x_hat[1]").unwrap(), &z[..]);
@@ -206,17 +235,7 @@ fn gauss_seidel_closed_form_without_feedthrough() {
 #[test]
 fn jacobi_uses_the_values_of_t_k_and_differs_from_gauss_seidel() {
     let (h, d) = (0.1, 0.5);
-    let (mut p, mut c, _) = pair(d);
-    let jac = run(&mut p, &mut c, &opts(h, 1.0, Coupling::Jacobi)).unwrap();
-    // By hand: the controller steps with y = x_k, so z_{k+1} = x_k and
-    // u_{k+1} = -g x_k - d x_{k+1}: a one-step delay that Gauss-Seidel does not have.
-    let (mut x, mut u) = (vec![X0], vec![-G * Z0 - d * X0]);
-    for k in 0..10 {
-        x.push(x[k] + h_k(h, k) * u[k]);
-        u.push(-G * x[k] - d * x[k + 1]);
-    }
-    assert_eq!(xs(&jac), x);
-    assert_eq!(jac.get(Source::Controller, "u[1]").unwrap(), &u[..]);
+    let (jac, _) = matches_by_hand(h, d, Coupling::Jacobi);
 
     let (mut p, mut c, _) = pair(d);
     let gs = run(&mut p, &mut c, &opts(h, 1.0, Coupling::GaussSeidel)).unwrap();
@@ -283,8 +302,8 @@ fn communication_points_are_k_times_h_without_drift() {
     }
     // Accumulating h would be off by ~1e-12 by now; k*h is exact at the end.
     assert_eq!(*traj.t.last().unwrap(), 10.0);
-    assert_eq!(p.steps.len(), 10_000);
-    for (k, (t, hk)) in p.steps.iter().enumerate() {
+    assert_eq!(p.dy.steps.len(), 10_000);
+    for (k, (t, hk)) in p.dy.steps.iter().enumerate() {
         assert_eq!(*t, traj.t[k]);
         assert_eq!(*hk, traj.t[k + 1] - traj.t[k]);
     }
@@ -343,7 +362,7 @@ fn a_failing_step_names_the_fmu_the_function_and_t() {
     let h = 0.1;
     let (mut p, mut c, log) = pair(0.0);
     let t_fail = 3.0 * h;
-    c.fail_at = Some(t_fail);
+    c.dy.fail_at = Some(t_fail);
     let e = format!(
         "{:#}",
         run(&mut p, &mut c, &opts(h, 1.0, Coupling::GaussSeidel)).unwrap_err()

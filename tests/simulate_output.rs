@@ -197,20 +197,25 @@ fn keep(name: &str, bytes: &[u8]) {
     }
 }
 
+/// The PNG of `runs` (label, trajectory) under `title`, kept as `name`, decoded; it has the
+/// documented size for that many runs.
+fn drawn(name: &str, title: &str, runs: &[(&str, &Trajectory)]) -> Image {
+    let runs: Vec<Run> = runs
+        .iter()
+        .map(|&(label, traj)| Run { label, traj })
+        .collect();
+    let bytes = plot::render_png(title, &runs).unwrap();
+    keep(name, &bytes);
+    let img = decode(&bytes);
+    assert_eq!((img.w, img.h), plot::size(runs.len()), "{name}");
+    img
+}
+
 #[test]
 fn png_of_one_run_decodes_to_the_expected_size_and_shows_both_panels() {
     let traj = paper_like(10_001, 1e-3);
-    let bytes = plot::render_png(
-        "Closed loop of the paper's example",
-        &[Run {
-            label: "",
-            traj: &traj,
-        }],
-    )
-    .unwrap();
-    keep("one_run.png", &bytes);
-    let img = decode(&bytes);
-    assert_eq!((img.w, img.h), plot::size(1));
+    let title = "Closed loop of the paper's example";
+    let img = drawn("one_run.png", title, &[("", &traj)]);
     let all = (img.w * img.h) as usize;
     let white = img.count((0, img.w), (0, img.h), WHITE, 0);
     assert!(
@@ -237,23 +242,8 @@ fn png_of_two_runs_has_two_drawn_rows() {
     for s in &mut b.signals {
         s.values.iter_mut().for_each(|v| *v *= 0.5);
     }
-    let bytes = plot::render_png(
-        "Published vs designed gains",
-        &[
-            Run {
-                label: "published gains (63)-(64)",
-                traj: &a,
-            },
-            Run {
-                label: "designed gains",
-                traj: &b,
-            },
-        ],
-    )
-    .unwrap();
-    keep("two_runs.png", &bytes);
-    let img = decode(&bytes);
-    assert_eq!((img.w, img.h), plot::size(2));
+    let runs = [("published gains (63)-(64)", &a), ("designed gains", &b)];
+    let img = drawn("two_runs.png", "Published vs designed gains", &runs);
     let t = plot::TITLE_HEIGHT;
     for row in 0..2 {
         let ys = (t + row * plot::ROW_HEIGHT, t + (row + 1) * plot::ROW_HEIGHT);

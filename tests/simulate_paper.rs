@@ -87,15 +87,23 @@ fn jacobi_vs_monolithic(
     )
 }
 
-#[test]
-fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
-    let (h, stop) = (1e-3, 2.0);
-    let opts = SimOptions {
+/// A Jacobi run on the grid (h, stop) with start values for the controller and the plant.
+fn jacobi((h, stop): (f64, f64), controller: &[(&str, f64)], plant: &[(&str, f64)]) -> SimOptions {
+    let named = |v: &[(&str, f64)]| v.iter().map(|(n, x)| (n.to_string(), *x)).collect();
+    SimOptions {
         step: h,
         stop,
         coupling: Coupling::Jacobi,
+        overrides_controller: named(controller),
+        overrides_plant: named(plant),
         ..SimOptions::default()
-    };
+    }
+}
+
+#[test]
+fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
+    let (h, stop) = (1e-3, 2.0);
+    let opts = jacobi((h, stop), &[], &[]);
     let model = ts_model::TsModel::paper();
     let gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
     let mono = ts_model::runtime::closed_loop::SimOptions {
@@ -116,17 +124,11 @@ fn start_values_of_every_type_reach_the_paper_fmus() {
     use ts_model::runtime::Injection;
     // A Real (alpha, x0[1], the plant's c) and an Integer (injection) start value.
     let (h, stop) = (2e-3, 1.0);
-    let opts = SimOptions {
-        step: h,
-        stop,
-        coupling: Coupling::Jacobi,
-        overrides_controller: vec![
-            ("alpha".into(), 20.0),
-            ("injection".into(), Injection::Explicit.code() as f64),
-        ],
-        overrides_plant: vec![("x0[1]".into(), -0.5), ("c".into(), -0.5)],
-        ..SimOptions::default()
-    };
+    let controller = [
+        ("alpha", 20.0),
+        ("injection", Injection::Explicit.code() as f64),
+    ];
+    let opts = jacobi((h, stop), &controller, &[("x0[1]", -0.5), ("c", -0.5)]);
     let model = ts_model::TsModel::paper();
     let mut gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
     gains.alpha = 20.0;

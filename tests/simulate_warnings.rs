@@ -42,13 +42,7 @@ fn simulate(fmus: &(PathBuf, PathBuf), extra: &[&str]) -> Vec<String> {
         "--quiet".as_ref(),
     ];
     args.extend(extra.iter().map(std::ffi::OsStr::new));
-    let out = tsfmu(&args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{err}");
-    err.lines()
-        .filter(|l| l.starts_with("tsfmu: warning: "))
-        .map(str::to_string)
-        .collect()
+    fmi2_testkit::warning_lines(&tsfmu(&args))
 }
 
 #[test]

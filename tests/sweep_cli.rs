@@ -67,18 +67,30 @@ fn small_spec(dir: &Path, extra: &str) -> PathBuf {
     p
 }
 
+/// [`small_spec`] with the plant's x0[2] varied over `values` too.
+fn spec_with_x0_2(dir: &Path, values: &str) -> PathBuf {
+    let vary = format!("[[vary]]\nfmu = \"plant\"\nname = \"x0[2]\"\nvalues = [{values}]\n");
+    small_spec(dir, &vary)
+}
+
+/// The file `name` that a successful sweep of `spec` into `out` with `extra` wrote.
+fn written(spec: &Path, out: &Path, extra: &[&str], name: &str) -> String {
+    ok(&sweep(spec, out, extra));
+    fs::read_to_string(out.join(name)).unwrap()
+}
+
+/// The results.csv of a successful sweep of `spec` into `out` on `threads` threads.
+fn table(spec: &Path, out: &Path, threads: &str) -> String {
+    written(spec, out, &["--threads", threads], "results.csv")
+}
+
 #[test]
 fn same_table_at_one_and_two_threads_and_after_resume() {
     let d = scratch("threads");
-    let spec = small_spec(
-        &d,
-        "[[vary]]\nfmu = \"plant\"\nname = \"x0[2]\"\nvalues = [-1.0, 0.5]\n",
-    );
+    let spec = spec_with_x0_2(&d, "-1.0, 0.5");
     let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
-    ok(&sweep(&spec, &a, &["--threads", "1"]));
-    ok(&sweep(&spec, &b, &["--threads", "2"]));
-    let ta = fs::read_to_string(a.join("results.csv")).unwrap();
-    assert_eq!(ta, fs::read_to_string(b.join("results.csv")).unwrap());
+    let ta = table(&spec, &a, "1");
+    assert_eq!(ta, table(&spec, &b, "2"));
     let lines: Vec<&str> = ta.lines().collect();
     assert_eq!(lines.len(), 9, "{ta}");
     assert!(lines[0]
@@ -118,18 +130,11 @@ fn same_table_at_one_and_two_threads_and_after_resume() {
 fn a_discarded_run_is_a_row_with_its_reason() {
     let d = scratch("discard");
     // x0[2] = 1e308: the plant's first RK4 step leaves the finite range (fmi2Discard).
-    let spec = small_spec(
-        &d,
-        "[[vary]]\nfmu = \"plant\"\nname = \"x0[2]\"\nvalues = [0.5, 1e308]\n",
-    );
-    let out = d.join("out");
-    ok(&sweep(&spec, &out, &["--threads", "2"]));
-    let t = fs::read_to_string(out.join("results.csv")).unwrap();
+    let spec = spec_with_x0_2(&d, "0.5, 1e308");
+    let t = table(&spec, &d.join("out"), "2");
     // Failed runs drop their instances: another thread count reuses them differently, and the
     // rows (messages included) stay the same.
-    let one = d.join("one");
-    ok(&sweep(&spec, &one, &["--threads", "1"]));
-    assert_eq!(t, fs::read_to_string(one.join("results.csv")).unwrap());
+    assert_eq!(t, table(&spec, &d.join("one"), "1"));
     let rows: Vec<&str> = t.lines().skip(1).collect();
     assert_eq!(rows.len(), 8);
     for r in &rows {
@@ -147,7 +152,7 @@ fn a_discarded_run_is_a_row_with_its_reason() {
             assert!(r.contains(",ok,"), "{r}");
         }
     }
-    let summary = fs::read_to_string(out.join("summary.json")).unwrap();
+    let summary = fs::read_to_string(d.join("out/summary.json")).unwrap();
     assert!(summary.contains("\"ok\": 4"), "{summary}");
     let _ = fs::remove_dir_all(&d);
 }
@@ -238,9 +243,8 @@ fn plan_only_writes_the_plan_and_runs_nothing() {
     let d = scratch("plan");
     let spec = small_spec(&d, "");
     let out = d.join("out");
-    ok(&sweep(&spec, &out, &["--plan-only"]));
-    let plan: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let plan = written(&spec, &out, &["--plan-only"], "plan.json");
+    let plan: serde_json::Value = serde_json::from_str(&plan).unwrap();
     assert_eq!(plan["scenarios"].as_array().unwrap().len(), 4);
     assert_eq!(plan["header"][0], "scenario");
     assert!(Path::new(plan["plant"].as_str().unwrap()).is_file());

@@ -6,7 +6,7 @@ use crate::common::*;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::Causality;
 use fmi::traits::FmiImport;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use ts_model::design_file::{DesignFile, GainSource};
 
 fn import(fmu: &Path) -> Fmi2Import {
@@ -284,27 +284,29 @@ fn tool(name: &str, args: &[&str], so: &Path) -> Option<String> {
     Some(text(&o.stdout))
 }
 
-#[test]
-fn shipped_binaries_export_exactly_the_fmi2_functions_and_need_only_libc() {
-    let (a, _) = export("symbols", &[]);
-    let dir = temp("symbols-so");
-    for (fmu, so) in [
+/// The two shared libraries of a fresh `tsfmu export`, unpacked: (path in the FMU, file).
+fn shipped_binaries(tag: &str) -> [(&'static str, PathBuf); 2] {
+    let (a, _) = export(tag, &[]);
+    let dir = temp(&format!("{tag}-so"));
+    [
         ("controller.fmu", "binaries/linux64/tsfmu_controller.so"),
         ("plant.fmu", "binaries/linux64/tsfmu_plant.so"),
-    ] {
+    ]
+    .map(|(fmu, so)| {
         let path = dir.join(so.rsplit('/').next().unwrap());
         std::fs::write(&path, entry(&a.join(fmu), so)).unwrap();
+        (so, path)
+    })
+}
+
+#[test]
+fn shipped_binaries_export_exactly_the_fmi2_functions_and_need_only_libc() {
+    for (so, path) in shipped_binaries("symbols") {
         let Some(nm) = tool("nm", &["-D", "--defined-only"], &path) else {
             panic!("nm (binutils) is needed for this test");
         };
-        let mut defined: Vec<&str> = nm
-            .lines()
-            .filter_map(|l| l.split_whitespace().nth(2))
-            .collect();
-        defined.sort_unstable();
-        let mut expected = controller_model::FUNCTION_NAMES.to_vec();
-        expected.sort_unstable();
-        assert_eq!(defined, expected, "{so}");
+        let defined = nm.lines().filter_map(|l| l.split_whitespace().nth(2));
+        fmi2_testkit::assert_fmi2_functions(defined, so);
 
         let readelf = tool("readelf", &["-d"], &path).expect("readelf (binutils)");
         let needed: Vec<&str> = readelf
@@ -339,14 +341,7 @@ fn shipped_binaries_export_exactly_the_fmi2_functions_and_need_only_libc() {
 /// symbol table is stripped (the dynamic table keeps the 34 exports).
 #[test]
 fn shipped_binaries_need_no_glibc_above_2_17_and_are_stripped() {
-    let (a, _) = export("glibc", &[]);
-    let dir = temp("glibc-so");
-    for (fmu, so) in [
-        ("controller.fmu", "binaries/linux64/tsfmu_controller.so"),
-        ("plant.fmu", "binaries/linux64/tsfmu_plant.so"),
-    ] {
-        let path = dir.join(so.rsplit('/').next().unwrap());
-        std::fs::write(&path, entry(&a.join(fmu), so)).unwrap();
+    for (so, path) in shipped_binaries("glibc") {
         let objdump = tool("objdump", &["-T"], &path).expect("objdump (binutils)");
         let mut versions: Vec<(u32, u32, String)> = objdump
             .split_whitespace()

@@ -28,14 +28,11 @@ fn paper_file_gives_the_hand_built_design() {
     // Both regions reach |x2| > pi/2, so k5 = 2 max|sin x2| is close to 2 in both.
     let k5 = |d: &ts_design::Design| d.bounds.used.k5;
     assert!((k5(&df) - 2.0).abs() < 1e-2 && (k5(&dh) - 2.0).abs() < 1e-2);
-    let v = design(
-        &file,
-        &DesignOptions {
-            verify_gains: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let opts = DesignOptions {
+        verify_gains: true,
+        ..Default::default()
+    };
+    let v = design(&file, &opts).unwrap();
     assert!(v.verification.unwrap().passed);
     assert_eq!(
         df.file.model_digest,
@@ -69,14 +66,11 @@ fn three_state_model_designs_and_verifies() {
         g2: None,
         k: d.controller.k.clone(),
     });
-    let v = design(
-        &m2,
-        &DesignOptions {
-            use_published_gains: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let opts = DesignOptions {
+        use_published_gains: true,
+        ..Default::default()
+    };
+    let v = design(&m2, &opts).unwrap();
     assert!(v.passed(), "{v}");
     assert_eq!(
         v.file.gains.g1, d.file.gains.g1,

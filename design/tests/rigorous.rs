@@ -4,7 +4,7 @@ mod variant;
 
 use nalgebra::DMatrix;
 use std::time::Instant;
-use ts_design::rigorous::{rigorous, rigorous_with, Options, Rigorous};
+use ts_design::rigorous::{rigorous, rigorous_with, Options, Rigorous, RigorousBound};
 use ts_design::Transform;
 use ts_model::file::parse_model;
 use ts_model::TsModel;
@@ -28,6 +28,16 @@ fn run(m: &TsModel) -> (Rigorous, DMatrix<f64>, usize, f64) {
         cpu_ms() - c0
     );
     (r, tr.t.clone(), n1, ms)
+}
+
+/// The bound was not proved, for the reason its method names.
+fn unproved(b: &RigorousBound, why: &str) {
+    assert!(b.value.is_infinite() && b.method.contains(why), "{b:?}");
+}
+
+/// [`run`] on the paper with `from` replaced by `to`.
+fn run_variant(from: &str, to: &str) -> Rigorous {
+    run(&paper_with(from, to)).0
 }
 
 #[test]
@@ -96,45 +106,26 @@ fn psi_nonzero_is_bounded_from_above() {
 
 #[test]
 fn region_without_the_origin_gives_no_k8() {
-    let m = paper_with(
+    let region = (
         "x = [[-2.0, 2.0], [-2.0, 2.0]]",
         "x = [[0.5, 2.0], [-2.0, 2.0]]",
     );
-    let (r, _, _, _) = run(&m);
-    assert!(r.k8.value.is_infinite(), "{:?}", r.k8);
-    assert!(
-        r.k8.method.contains("does not contain x = 0"),
-        "{}",
-        r.k8.method
-    );
+    let r = run_variant(region.0, region.1);
+    unproved(&r.k8, "does not contain x = 0");
     assert!(r.k6.value.is_finite());
 }
 
 #[test]
 fn xi_not_vanishing_gives_no_k8_and_no_k1() {
-    let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x2 + 0.01\"]");
-    let (r, _, _, _) = run(&m);
-    assert!(
-        r.k8.value.is_infinite() && r.k8.method.contains("not proved zero"),
-        "{:?}",
-        r.k8
-    );
-    assert!(
-        r.k1.value.is_infinite() && r.k1.method.contains("not proved zero"),
-        "{:?}",
-        r.k1
-    );
+    let r = run_variant("xi = [\"c * x2\"]", "xi = [\"c * x2 + 0.01\"]");
+    unproved(&r.k8, "not proved zero");
+    unproved(&r.k1, "not proved zero");
 }
 
 #[test]
 fn xi_on_an_unmeasured_state_gives_no_k1() {
-    let m = paper_with("xi = [\"c * x2\"]", "xi = [\"c * x1\"]");
-    let (r, _, _, _) = run(&m);
-    assert!(
-        r.k1.value.is_infinite() && r.k1.method.contains("does not read"),
-        "{:?}",
-        r.k1
-    );
+    let r = run_variant("xi = [\"c * x2\"]", "xi = [\"c * x1\"]");
+    unproved(&r.k1, "does not read");
     // k8 still holds: ||R xi|| = 0.5 |x1| <= 0.5 ||x||.
     assert!(r.k8.value >= 0.5 && r.k8.value.is_finite(), "{:?}", r.k8);
 }

@@ -27,6 +27,41 @@ fn transform(m: &TsModel) -> Transform {
     Transform::new(&m.c, &m.r).unwrap()
 }
 
+/// The paper's loop with one gain set: model, transform (10), the gains and (G1, K_i).
+struct Loop {
+    m: TsModel,
+    tr: Transform,
+    g: ControllerGains,
+    g1: DMatrix<f64>,
+    k: Vec<DMatrix<f64>>,
+}
+
+impl Loop {
+    fn paper(g: ControllerGains) -> Loop {
+        let m = TsModel::paper();
+        let tr = transform(&m);
+        let (g1, k) = gains(&g);
+        Loop { m, tr, g, g1, k }
+    }
+
+    fn published() -> Loop {
+        Loop::paper(published_gains(&TsModel::paper()).unwrap())
+    }
+
+    /// [`h_max_coupled`] of this loop at dt = DT.
+    fn h_max(&self, coupling: Coupling) -> f64 {
+        h_max_coupled(&self.m, &self.tr, &self.g1, &self.k, DT, coupling).unwrap()
+    }
+
+    /// A 40 s run of the loop with step h and xi = c x2.
+    fn run_40s(&self, coupling: Coupling, h: f64, c: f64) -> Run {
+        match coupling {
+            Coupling::GaussSeidel => gauss_seidel(&self.m, &self.g, h, 40.0, c),
+            Coupling::Jacobi => jacobi(&self.m, &self.g, h, 40.0, c),
+        }
+    }
+}
+
 /// The paper's two gain sets: published (63)-(64), designed (min-gain, lambda = 10).
 fn paper_gain_sets() -> Vec<(&'static str, ControllerGains)> {
     let m = TsModel::paper();
@@ -134,18 +169,11 @@ fn origin_map(
 }
 
 /// First h on a fine grid where the origin's one-step map has spectral radius >= 1.
-fn origin_crossing(
-    m: &TsModel,
-    tr: &Transform,
-    g1: &DMatrix<f64>,
-    k: &[DMatrix<f64>],
-    c: f64,
-    coupling: Coupling,
-) -> f64 {
-    let (a, b, kk) = origin_map(m, k, c);
+fn origin_crossing(p: &Loop, c: f64, coupling: Coupling) -> f64 {
+    let (a, b, kk) = origin_map(&p.m, &p.k, c);
     let mut h = 1e-3;
     while h < 2.0 {
-        let map = one_step_map(&a, &b, &m.c, tr, g1, &kk, DT, h, coupling);
+        let map = one_step_map(&a, &b, &p.m.c, &p.tr, &p.g1, &kk, DT, h, coupling);
         if radius(&map) >= 1.0 {
             return h;
         }
@@ -212,18 +240,15 @@ fn paper_h_max() {
 /// the start (Some(0)).
 #[test]
 fn none_and_zero() {
-    let m = TsModel::paper();
-    let tr = transform(&m);
-    let g = published_gains(&m).unwrap();
-    let (g1, k) = gains(&g);
+    let p = Loop::published();
     // K = 0: the open loop (A_2 has an eigenvalue of about 8.2) is not stable for any h.
-    let zero: Vec<DMatrix<f64>> = k.iter().map(|k| k * 0.0).collect();
-    assert_eq!(h_max(&m, &tr, &g1, &zero, DT), Some(0.0));
+    let zero: Vec<DMatrix<f64>> = p.k.iter().map(|k| k * 0.0).collect();
+    assert_eq!(h_max(&p.m, &p.tr, &p.g1, &zero, DT), Some(0.0));
     // A model whose single rule is stable in open loop with K = 0: stable for every h.
     let text = one_rule_text("-x1", "-2 * x2 + u", "[[-1.0, 0.0], [0.0, -2.0]]");
     let m1 = ts_model::file::parse_model(&text, "stable.toml").unwrap();
     let tr1 = transform(&m1);
-    assert_eq!(h_max(&m1, &tr1, &g1, &[DMatrix::zeros(1, 2)], DT), None);
+    assert_eq!(h_max(&m1, &tr1, &p.g1, &[DMatrix::zeros(1, 2)], DT), None);
 }
 
 /// The paper's model reduced to one rule with the given plant f and A (B = [0; 1]), xi = c x2.
@@ -320,17 +345,11 @@ fn the_map_is_what_the_runtime_does() {
 /// diverges at h_max (0.112 s).
 #[test]
 fn published_gains_simulations_agree_with_h_max() {
-    let m = TsModel::paper();
-    let tr = transform(&m);
-    let g = published_gains(&m).unwrap();
-    let (g1, k) = gains(&g);
+    let p = Loop::published();
     for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
-        let hm = h_max_coupled(&m, &tr, &g1, &k, DT, coupling).unwrap();
+        let hm = p.h_max(coupling);
         for c in [0.5, 0.0] {
-            let run = |f: f64| match coupling {
-                Coupling::GaussSeidel => gauss_seidel(&m, &g, f * hm, 40.0, c),
-                Coupling::Jacobi => jacobi(&m, &g, f * hm, 40.0, c),
-            };
+            let run = |f: f64| p.run_40s(coupling, f * hm, c);
             let (r08, r15) = (run(0.8), run(1.5));
             eprintln!("published {coupling:?} c = {c}: 0.8 h_max: {r08:?}; 1.5 h_max: {r15:?}");
             assert!(converged(&r08, 1e-9), "{coupling:?} c = {c}: {r08:?}");
@@ -350,18 +369,17 @@ fn published_gains_simulations_agree_with_h_max() {
 /// 0.8 h_max converges; 0.9 of the origin's crossing converges; 1.1 of it does not.
 #[test]
 fn designed_gains_vertex_bound_is_conservative() {
-    let m = TsModel::paper();
-    let tr = transform(&m);
-    let g = design(&m, &DesignOptions::default()).unwrap().file.gains;
-    let (g1, k) = gains(&g);
+    let p = Loop::paper(
+        design(&TsModel::paper(), &DesignOptions::default())
+            .unwrap()
+            .file
+            .gains,
+    );
     for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
-        let hm = h_max_coupled(&m, &tr, &g1, &k, DT, coupling).unwrap();
+        let hm = p.h_max(coupling);
         for c in [0.5, 0.0] {
-            let run = |h: f64| match coupling {
-                Coupling::GaussSeidel => gauss_seidel(&m, &g, h, 40.0, c),
-                Coupling::Jacobi => jacobi(&m, &g, h, 40.0, c),
-            };
-            let ho = origin_crossing(&m, &tr, &g1, &k, c, coupling);
+            let run = |h: f64| p.run_40s(coupling, h, c);
+            let ho = origin_crossing(&p, c, coupling);
             let (r08, r15) = (run(0.8 * hm), run(1.5 * hm));
             let (below, above) = (run(0.9 * ho), run(1.1 * ho));
             eprintln!(

@@ -5,7 +5,10 @@
 //! The FMUs are used when `TSFMU_BENCH_FMUS` names a folder with controller.fmu and plant.fmu
 //! (scripts/bench.sh exports them there).
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -18,13 +21,19 @@ fn fmus() -> Option<PathBuf> {
     std::env::var_os("TSFMU_BENCH_FMUS").map(PathBuf::from)
 }
 
-fn controller(c: &mut Criterion) {
-    let fig = Fig1::record();
-    let mut g = c.benchmark_group("controller step h=1ms dt=1e-4");
+/// A group with throughput per communication step of one Fig. 1 replay.
+fn group<'a>(c: &'a mut Criterion, name: &str, fig: &Fig1) -> BenchmarkGroup<'a, WallTime> {
+    let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(fig.steps() as u64))
         .sample_size(20)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
+    g
+}
+
+fn controller(c: &mut Criterion) {
+    let fig = Fig1::record();
+    let mut g = group(c, "controller step h=1ms dt=1e-4", &fig);
     let mut fmu = fmus().map(|d| ControllerFmu::open(&d.join("controller.fmu"), &fig).unwrap());
     for inj in Injection::ALL {
         let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
@@ -49,11 +58,7 @@ fn controller(c: &mut Criterion) {
 
 fn plant(c: &mut Criterion) {
     let fig = Fig1::record();
-    let mut g = c.benchmark_group("plant step h=1ms RK4 dt=1e-4");
-    g.throughput(Throughput::Elements(fig.steps() as u64))
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(3))
-        .warm_up_time(Duration::from_millis(500));
+    let mut g = group(c, "plant step h=1ms RK4 dt=1e-4", &fig);
     let mut p = Plant::new(&fig.model).unwrap();
     g.bench_function("Rust runtime", |b| {
         b.iter(|| replay::plant(&fig, black_box(&mut p)))

@@ -10,45 +10,22 @@ Usage: fig1_fmpy.py --controller C.fmu --plant P.fmu [--reps 3] [--t-end 10] [--
 import argparse
 import json
 import math
-import shutil
+import pathlib
+import sys
 import time
 
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-
-
-class Fmu:
-    def __init__(self, path, name):
-        self.md = read_model_description(path)
-        self.dir = extract(path)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.outputs = [v.valueReference for v in self.md.modelVariables
-                        if v.causality == "output" and v.type == "Real"]
-        self.inputs = {v.name: v.valueReference for v in self.md.modelVariables
-                       if v.causality == "input"}
-
-    def init(self, stop):
-        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+# The FMU wrapper and the y/u links of the pytest master (tests/cosim.py).
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests"))
+from cosim import Slave, links  # noqa: E402
 
 
 def loop(p, c, t_end, h, timed):
     steps = int(math.ceil(t_end / h - 1e-9))
-    Y = sorted(c.inputs)  # controller inputs, each fed by the plant output of the same name
-    U = sorted(p.inputs)
-    y_from = [p.vr[n] for n in Y]
-    y_to = [c.inputs[n] for n in Y]
-    u_from = [c.vr[n] for n in U]
-    u_to = [p.inputs[n] for n in U]
+    # Each input fed by the output of the same name of the other FMU.
+    y_from, y_to = links(c, p)
+    u_from, u_to = links(p, c)
+    p_out = [v.valueReference for v in p.outputs]
+    c_out = [v.valueReference for v in c.outputs]
     pf, cf = p.fmu, c.fmu
     rows = []
     fmi = [0.0]
@@ -66,7 +43,7 @@ def loop(p, c, t_end, h, timed):
     call(cf.setReal, y_to, y)
     u = call(cf.getReal, u_from)
     call(pf.setReal, u_to, u)
-    rows.append(call(pf.getReal, p.outputs) + call(cf.getReal, c.outputs))
+    rows.append(call(pf.getReal, p_out) + call(cf.getReal, c_out))
     t0 = clock()
     for k in range(steps):
         t = min(k * h, t_end)
@@ -77,7 +54,7 @@ def loop(p, c, t_end, h, timed):
         call(cf.doStep, t, hk)
         u = call(cf.getReal, u_from)
         call(pf.setReal, u_to, u)
-        rows.append(call(pf.getReal, p.outputs) + call(cf.getReal, c.outputs))
+        rows.append(call(pf.getReal, p_out) + call(cf.getReal, c_out))
     wall = clock() - t0
     return wall, fmi[0], steps, rows[-1]
 
@@ -91,7 +68,7 @@ def main():
     ap.add_argument("--h", type=float, default=1e-3)
     a = ap.parse_args()
     t_open = time.perf_counter()
-    p, c = Fmu(a.plant, "plant"), Fmu(a.controller, "controller")
+    p, c = Slave(a.plant, "plant"), Slave(a.controller, "controller")
     t_open = time.perf_counter() - t_open
     best, fmi_s, last = float("inf"), None, None
     for rep in range(a.reps + 1):
@@ -106,10 +83,9 @@ def main():
             fmi_s, timed_wall = fmi, wall
         else:
             best = min(best, wall)
-    x = [last[i] for i, vr in enumerate(p.outputs)
-         if p.md.modelVariables[[v.valueReference for v in p.md.modelVariables].index(vr)].name.startswith("x")]
-    p.close()
-    c.close()
+    x = [last[i] for i, v in enumerate(p.outputs) if v.name.startswith("x")]
+    p.free()
+    c.free()
     print(json.dumps({"wall_s": best, "fmi_s": fmi_s, "instrumented_wall_s": timed_wall,
                       "open_s": t_open, "steps": steps, "x": x}))
 

@@ -162,3 +162,15 @@ pub fn plant_from_recorded(fig: &Fig1, p: &mut Plant) -> f64 {
     }
     acc
 }
+
+/// max_i |a_i - b_i| of two replays' values; infinite when their lengths differ (then they did
+/// not do the same work).
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}

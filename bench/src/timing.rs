@@ -74,6 +74,18 @@ impl Summary {
     }
 }
 
+/// The JSON object of named sample series, each name with the [`Summary`] of its samples:
+/// the `json` of a report section.
+pub fn summaries_json<K: ToString, V: AsRef<[f64]>>(
+    series: impl IntoIterator<Item = (K, V)>,
+) -> serde_json::Value {
+    let map: serde_json::Map<String, serde_json::Value> = series
+        .into_iter()
+        .map(|(k, x)| (k.to_string(), summary(x.as_ref()).json()))
+        .collect();
+    serde_json::Value::Object(map)
+}
+
 /// Least-squares slope of log(y) against log(x): the exponent of a power law y ~ x^p.
 pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
     assert_eq!(x.len(), y.len());

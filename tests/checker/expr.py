@@ -12,6 +12,7 @@ tighter than unary minus (`-x^2 = -(x^2)`, `2^-1 = 0.5`):
 Every number becomes the exact rational value of the double nearest to it (what the tool
 computes with), so symbolic identities (psi == 0) are decided for the model the doubles define.
 """
+import operator
 import re
 
 import sympy as sp
@@ -74,21 +75,18 @@ class _Parser:
         self.i += 1
         return tok
 
-    def expr(self):
-        v = self.term()
-        while self.peek() in (("op", "+"), ("op", "-")):
-            op = self.take()[1]
-            w = self.term()
-            v = v + w if op == "+" else v - w
+    def left_assoc(self, operand, ops):
+        """operand (op operand)*, folded from the left; ops maps an operator to its function."""
+        v = operand()
+        while self.peek()[0] == "op" and self.peek()[1] in ops:
+            v = ops[self.take()[1]](v, operand())
         return v
 
+    def expr(self):
+        return self.left_assoc(self.term, {"+": operator.add, "-": operator.sub})
+
     def term(self):
-        v = self.unary()
-        while self.peek() in (("op", "*"), ("op", "/")):
-            op = self.take()[1]
-            w = self.unary()
-            v = v * w if op == "*" else v / w
-        return v
+        return self.left_assoc(self.unary, {"*": operator.mul, "/": operator.truediv})
 
     def unary(self):
         if self.peek() == ("op", "-"):

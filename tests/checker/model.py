@@ -46,21 +46,11 @@ class Model:
     f: list = None                              # plant f(x, u) or None
     xi: list = None                             # xi(x, u) or None
 
-    @property
-    def nx(self):
-        return len(self.states)
-
-    @property
-    def ny(self):
-        return len(self.outputs)
-
-    @property
-    def nu(self):
-        return len(self.inputs)
-
-    @property
-    def s(self):
-        return len(self.A)
+    # The sizes: n_x, n_y, n_u and the number of rules s.
+    nx = property(lambda self: len(self.states))
+    ny = property(lambda self: len(self.outputs))
+    nu = property(lambda self: len(self.inputs))
+    s = property(lambda self: len(self.A))
 
 
 def load(path):

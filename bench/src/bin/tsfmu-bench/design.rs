@@ -4,7 +4,6 @@
 
 use crate::{py, ratio, Ctx, Section};
 use anyhow::{bail, Context, Result};
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
@@ -13,7 +12,7 @@ use ts_design::controller::{self, Block22, ControllerProblem, Mode};
 use ts_design::{design, observer, DesignOptions};
 use ts_model::model::Objective;
 use ts_model::TsModel;
-use tsfmu_bench::timing::{adaptive_secs, summary};
+use tsfmu_bench::timing::{adaptive_secs, summaries_json, summary};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -163,13 +162,9 @@ fn report(v: &BTreeMap<&str, Vec<f64>>) -> Section {
         ms("python_process_s"),
         r("python:rust_process")
     );
-    let json = json!(v
-        .iter()
-        .map(|(k, x)| (k.to_string(), summary(x).json()))
-        .collect::<serde_json::Map<_, _>>());
     Section {
         name: "design",
         markdown: md,
-        json,
+        json: summaries_json(v),
     }
 }

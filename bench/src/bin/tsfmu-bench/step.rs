@@ -3,14 +3,13 @@
 
 use crate::{py, ratio, Ctx, Section};
 use anyhow::{bail, Result};
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, Plant};
 use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
 use tsfmu_bench::replay::{self, Fig1};
-use tsfmu_bench::timing::{adaptive_secs, summary, Summary};
+use tsfmu_bench::timing::{adaptive_secs, summaries_json, summary, Summary};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -185,12 +184,8 @@ fn same_as_runtime(fig: &Fig1, f: &mut ControllerFmu) -> Result<()> {
             got.extend_from_slice(x);
             got.extend_from_slice(u);
         })?;
-        let d = got
-            .iter()
-            .zip(&want)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        if got.len() != want.len() || d > 1e-12 {
+        let d = replay::max_abs_diff(&got, &want);
+        if d > 1e-12 {
             bail!(
                 "{}: the FMU replay differs from the runtime by {d:e}",
                 inj.name()
@@ -212,12 +207,7 @@ fn check_final(fig: &Fig1, inj: Injection, v: &serde_json::Value) -> Result<()> 
         .as_array()
         .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
         .unwrap_or_default();
-    let d = got
-        .iter()
-        .zip(&last)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    if got.len() != last.len() || d > 1e-9 {
+    if replay::max_abs_diff(&got, &last) > 1e-9 {
         bail!(
             "{}: the fmpy replay ends at x_hat = {got:?}, the runtime at {last:?}",
             inj.name()
@@ -276,14 +266,9 @@ fn report(s: &Samples, rounds: usize) -> Section {
         cell("plant/fmu", 1.0, 0),
         rcell("plant/fmu:runtime"),
     );
-    let json = json!(s
-        .0
-        .iter()
-        .map(|(k, v)| (k.clone(), summary(v).json()))
-        .collect::<serde_json::Map<_, _>>());
     Section {
         name: "step",
         markdown: md,
-        json,
+        json: summaries_json(&s.0),
     }
 }

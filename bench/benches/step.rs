@@ -26,7 +26,7 @@ fn controller(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
     let mut fmu = fmus().map(|d| ControllerFmu::open(&d.join("controller.fmu"), &fig).unwrap());
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
         g.bench_function(BenchmarkId::new("C -O2", inj.name()), |b| {
             b.iter(|| replay::c_ref(&fig, black_box(&rc), |_, _, _| {}))

@@ -7,7 +7,7 @@ use tsfmu_bench::timing::adaptive_secs;
 fn main() {
     let fig = Fig1::record();
     let n = fig.steps() as f64;
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         for sub in [1usize, 10, 100] {
             let dt = fig.h / sub as f64;
             let rc = fig.c_ref(inj, dt, 1e-3);

@@ -26,7 +26,7 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 fn c_reference_matches_the_runtime_for_every_injection() {
     let fig = Fig1::record();
     assert_eq!(fig.steps(), 10_000);
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);
         let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
         let r = trajectory(|seen| {

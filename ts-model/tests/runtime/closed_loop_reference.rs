@@ -185,3 +185,21 @@ fn implicit_injection_is_the_accurate_default() {
         "the better scheme is the default"
     );
 }
+
+/// The exact (Filippov) step is the reference's own scheme: what is left is the plant's RK4
+/// against LSODA and rounding, far below the implicit default's error (3.2e-5, 1.2e-4).
+#[test]
+fn exact_injection_matches_the_reference() {
+    for (label, g, r) in [
+        ("published", published(&paper()), published_ref()),
+        ("designed", designed(&paper()), designed_ref()),
+    ] {
+        let (ex, exh) = errors(&run(&g, Injection::Exact, 1e-3), r);
+        let (ex4, exh4) = errors(&run(&g, Injection::Implicit, 1e-4), r);
+        println!("{label}, exact: max|x - ref| {ex:.3e}, max|x_hat - ref| {exh:.3e}");
+        assert!(
+            ex < 1e-3 * ex4 && exh < 1e-3 * exh4,
+            "{label}: {ex:e}, {exh:e}"
+        );
+    }
+}

@@ -33,7 +33,7 @@ fn injection_codes_round_trip() {
     for i in Injection::ALL {
         assert_eq!(Injection::from_code(i.code()), Some(i));
     }
-    assert_eq!(Injection::from_code(3), None);
+    assert_eq!(Injection::from_code(4), None);
     assert_eq!(Injection::from_code(-1), None);
 }
 
@@ -95,6 +95,12 @@ fn implicit_step_solves_the_inclusion_for_two_outputs() {
         p21: p21.iter().map(|r| r.to_vec()).collect(),
     };
     let mut oc = ObserverController::new(&model, &g).unwrap();
+    // The exact scheme is for one measured output; the set stays the implicit one.
+    oc.params.injection = Injection::Exact;
+    let err = oc.prepare().unwrap_err();
+    assert!(err.to_string().contains("n_y = 1"), "{err}");
+    assert_eq!(oc.active().injection, Injection::Implicit);
+    oc.params.injection = Injection::Implicit;
     let dt = 1e-2;
     oc.params.dt = dt;
     oc.prepare().unwrap();
@@ -349,4 +355,41 @@ fn memberships_outside_their_domain_are_reported() {
         "{err}"
     );
     assert_eq!(x, [0.1, 0.1]);
+}
+
+fn stepped(injection: Injection, alpha: f64, dt: f64, y: f64, h: f64) -> [f64; 2] {
+    let mut oc = paper_oc();
+    (oc.params.injection, oc.params.alpha, oc.params.dt) = (injection, alpha, dt);
+    oc.prepare().unwrap();
+    let mut x = [0.2, -0.1];
+    oc.step(&mut x, &[y], &[0.3], h).unwrap();
+    x
+}
+
+/// Without the injection (alpha = 0) the exact step is the affine flow itself: forward Euler
+/// converges to it at first order (error / 10 for dt / 10).
+#[test]
+fn exact_step_is_the_affine_flow_without_injection() {
+    let exact = stepped(Injection::Exact, 0.0, 1.0, 0.4, 2e-2);
+    let e4 = max_abs_diff(&stepped(Injection::Explicit, 0.0, 1e-4, 0.4, 2e-2), &exact);
+    let e5 = max_abs_diff(&stepped(Injection::Explicit, 0.0, 1e-5, 0.4, 2e-2), &exact);
+    assert!(
+        e5 > 0.0 && (8.0..12.0).contains(&(e4 / e5)),
+        "{e4:e} {e5:e}"
+    );
+}
+
+/// With the injection it reaches e = 0 within the step and slides on it: y - C x_hat = 0 to
+/// rounding, and the implicit scheme converges to the same state at first order.
+#[test]
+fn exact_step_reaches_and_slides() {
+    let (y, h) = (0.05, 2e-2);
+    let exact = stepped(Injection::Exact, 16.0, 1.0, y, h);
+    assert!((y - exact[1]).abs() < 1e-15, "{exact:?}");
+    let e5 = max_abs_diff(&stepped(Injection::Implicit, 16.0, 1e-5, y, h), &exact);
+    let e6 = max_abs_diff(&stepped(Injection::Implicit, 16.0, 1e-6, y, h), &exact);
+    assert!(
+        e6 > 0.0 && (7.0..13.0).contains(&(e5 / e6)),
+        "{e5:e} {e6:e}"
+    );
 }

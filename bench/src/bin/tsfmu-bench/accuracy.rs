@@ -89,8 +89,14 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         } else {
             &[DEFAULT_EPS]
         };
+        // The exact scheme does not sub-step: one row.
+        let dts: &[f64] = if inj == Injection::Exact {
+            &[1e-3]
+        } else {
+            &DTS
+        };
         for &eps in epss {
-            for dt in DTS {
+            for &dt in dts {
                 settings.push((inj, dt, eps));
             }
         }

@@ -59,7 +59,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let ns = |secs: f64| secs / n * 1e9;
     for round in 0..a.rounds {
         eprintln!("step: round {}/{}", round + 1, a.rounds);
-        for inj in Injection::ALL {
+        for inj in Injection::SUBSTEPPED {
             let name = inj.name();
             let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
             let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);
@@ -172,7 +172,7 @@ fn step_fmpy(
 /// The FMU replay must compute what the runtime does, step for step (it is the same code
 /// behind the FMI layer), or its timing would compare different work.
 fn same_as_runtime(fig: &Fig1, f: &mut ControllerFmu) -> Result<()> {
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         let mut want = Vec::new();
         let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);
         replay::runtime(fig, &mut oc, |_, x, u| {
@@ -251,7 +251,7 @@ fn report(s: &Samples, rounds: usize) -> Section {
             format!("{} ({}-{})", ratio(v.median), ratio(v.min), ratio(v.max))
         })
     };
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         let n = inj.name();
         md += &format!(
             "| {n} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",

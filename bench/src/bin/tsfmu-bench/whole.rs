@@ -31,7 +31,14 @@ pub struct Args {
 
 /// The built-in master's Gauss-Seidel loop (src/cosim/master.rs) over the fmi crate, with
 /// every Real output of both FMUs recorded per step. Returns the final plant state x.
-fn fmu_master(ctrl: &mut FmuSlave, plant: &mut FmuSlave, steps: usize, h: f64) -> Result<Vec<f64>> {
+/// `injection`: the controller's injection code to set before initialisation (None: its default).
+fn fmu_master(
+    ctrl: &mut FmuSlave,
+    plant: &mut FmuSlave,
+    steps: usize,
+    h: f64,
+    injection: Option<i32>,
+) -> Result<Vec<f64>> {
     let vr = |f: &FmuSlave, name: &str| f.value_reference(name);
     let (py, cy) = (vr(plant, "y[1]")?, vr(ctrl, "y[1]")?);
     let (cu, pu) = (vr(ctrl, "u[1]")?, vr(plant, "u[1]")?);
@@ -43,6 +50,10 @@ fn fmu_master(ctrl: &mut FmuSlave, plant: &mut FmuSlave, steps: usize, h: f64) -
     let t_end = steps as f64 * h;
     plant.reset()?;
     ctrl.reset()?;
+    if let Some(code) = injection {
+        let vr = ctrl.value_reference("injection")?;
+        ctrl.set_integer(&[vr], &[code])?;
+    }
     fmu_replay::init(plant, t_end)?;
     fmu_replay::init(ctrl, t_end)?;
     let mut exchange = |plant: &mut FmuSlave, ctrl: &mut FmuSlave, k: usize| -> Result<()> {
@@ -116,9 +127,15 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         let work_p = adaptive_secs(0.05, 0.3, || replay::plant(&fig, &mut p));
         let mut err = None;
         let fm = min_secs(3, || {
-            match fmu_master(&mut ctrl, &mut plant, steps, fig.h) {
+            match fmu_master(&mut ctrl, &mut plant, steps, fig.h, None) {
                 Ok(x) => x_fmu = x,
                 Err(e) => err = Some(e),
+            }
+        });
+        let fm_exact = min_secs(3, || {
+            let code = Some(Injection::Exact.code());
+            if let Err(e) = fmu_master(&mut ctrl, &mut plant, steps, fig.h, code) {
+                err = Some(e);
             }
         });
         if let Some(e) = err {
@@ -163,6 +180,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
             ("controller_work_s", work_c),
             ("plant_work_s", work_p),
             ("fmu_master_s", fm),
+            ("fmu_master_exact_s", fm_exact),
             ("tsfmu_process_s", proc_wall),
             ("tsfmu_process_plant_dt3_s", proc_dt3),
             ("fmpy_s", fw),
@@ -172,6 +190,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
             ("numpy:fmu_master", nw / fm),
             ("numpy:tsfmu_process", nw / proc_wall),
             ("fmpy:fmu_master", fw / fm),
+            ("fmpy:fmu_master_exact", fw / fm_exact),
             ("fmu_master:runtime", fm / rt),
         ] {
             v.entry(k).or_default().push(x);
@@ -230,6 +249,11 @@ fn report(
             Some("fmu_master:runtime"),
         ),
         (
+            "  the same with the controller's injection = 3 (exact)",
+            "fmu_master_exact_s",
+            Some("fmpy:fmu_master_exact"),
+        ),
+        (
             "`tsfmu simulate` whole process (unpack, load, loop, exit)",
             "tsfmu_process_s",
             None,
@@ -263,7 +287,7 @@ fn report(
     }
     md += &format!(
         "\nRatios: the FMU master loop over the runtime loop; the fmpy loop over the FMU master \
-         loop; numpy over the runtime loop (over the FMU master loop: {}; over the whole \
+         loop (on the exact-injection row: over that loop, fmpy running the default); numpy over the runtime loop (over the FMU master loop: {}; over the whole \
          `tsfmu simulate` process: {}).\n\
          Same loop: max |x(10) numpy - runtime| = {:.1e}; FMU master (Gauss-Seidel: the \
          controller sees y(t_k+1)) - runtime (y(t_k)) = {:.1e}.\n",

@@ -8,8 +8,10 @@
 //!
 //! (34): u = -K_z x_hat = -sum_i h_i(z) K_i x_hat.
 //!
-//! `params.rs`: the parameters and their validation; `kernels.rs`: the sub-step loops.
+//! `params.rs`: the parameters and their validation; `kernels.rs`: the sub-step loops;
+//! `exact.rs`: the exact (Filippov) step of n_y = 1.
 
+mod exact;
 mod kernels;
 mod params;
 
@@ -45,6 +47,7 @@ pub struct ObserverController {
     bu: Vec<f64>,
     uw: Vec<f64>,
     work: Work,
+    exact: exact::ExactWork,
 }
 
 impl From<NonFinite> for StepError {
@@ -80,6 +83,7 @@ impl ObserverController {
             bu: vec![0.0; n.nx],
             uw: vec![0.0; n.nu],
             work: Work::new(n.nx, n.ny),
+            exact: exact::ExactWork::new(n.nx),
         };
         oc.prepare()?;
         Ok(oc)
@@ -187,7 +191,11 @@ impl ObserverController {
         if h == 0.0 {
             return Ok(());
         }
-        let n = substep_count(h, self.active.dt)?;
+        // The exact step does not sub-step (it bounds its own pieces).
+        let n = match self.active.injection {
+            Injection::Exact => 1,
+            _ => substep_count(h, self.active.dt)?,
+        };
         self.schedule.update(y)?;
         let (nx, nu) = (self.n.nx, self.n.nu);
         mat_vec(self.schedule.bz(), nx, nu, u, &mut self.bu);
@@ -201,6 +209,7 @@ impl ObserverController {
                 kernels::euler_substeps(&d, wk, y, dt, n, Some(self.active.eps))
             }
             Injection::Implicit => kernels::implicit_substeps(&d, wk, y, dt, n),
+            Injection::Exact => exact::exact_step(&d, &mut self.exact, &mut wk.xw, y[0], h)?,
         }
         check_finite("x_hat (after the step)", &self.work.xw)?;
         let nrm = norm(&self.work.xw);

@@ -31,11 +31,23 @@ pub enum Injection {
     /// the layer the injection is linear with gain ~ alpha/eps, so Euler is stable there only
     /// for dt < 2 eps / (alpha ||P21|| ||P21^-1||); with a larger dt it chatters like `Explicit`.
     BoundaryLayer = 2,
+    /// The Filippov solution of (31) with y, A_z, B_z u held (n_y = 1): each mode's affine flow
+    /// summed to rounding, the switching times found as roots (observer/exact.rs); dt unused.
+    Exact = 3,
 }
 
 impl Injection {
     /// Every discretisation, in the order of their codes.
-    pub const ALL: [Injection; 3] = [
+    pub const ALL: [Injection; 4] = [
+        Injection::Explicit,
+        Injection::Implicit,
+        Injection::BoundaryLayer,
+        Injection::Exact,
+    ];
+
+    /// The schemes that split a step into sub-steps of dt (all but [`Injection::Exact`]): the
+    /// ones the C reference of the benchmarks also implements.
+    pub const SUBSTEPPED: [Injection; 3] = [
         Injection::Explicit,
         Injection::Implicit,
         Injection::BoundaryLayer,
@@ -57,6 +69,7 @@ impl Injection {
             Injection::Explicit => "explicit",
             Injection::Implicit => "implicit",
             Injection::BoundaryLayer => "boundary-layer",
+            Injection::Exact => "exact",
         }
     }
 }
@@ -213,9 +226,17 @@ impl ObserverParams {
         Ok(())
     }
 
-    /// The implicit solve uses e_{k+1} = r - C G2 M s with C G2 = I.
+    /// The implicit solve uses e_{k+1} = r - C G2 M s with C G2 = I, the exact one the sliding
+    /// motion on e = 0; the exact one also needs n_y = 1.
     pub(super) fn check_cg2_identity(&self, c: &[f64], n: Sizes) -> Result<(), ParamError> {
-        if self.injection != Injection::Implicit {
+        if self.injection == Injection::Exact && n.ny != 1 {
+            return Err(ParamError::Range {
+                name: "injection",
+                value: Injection::Exact.code() as f64,
+                requirement: "the exact injection needs one measured output (n_y = 1)",
+            });
+        }
+        if !matches!(self.injection, Injection::Implicit | Injection::Exact) {
             return Ok(());
         }
         let (nx, ny) = (n.nx, n.ny);

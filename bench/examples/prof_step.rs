@@ -7,6 +7,7 @@ fn main() {
     let inj = match std::env::args().nth(1).as_deref() {
         Some("explicit") => Injection::Explicit,
         Some("boundary-layer") => Injection::BoundaryLayer,
+        Some("exact") => Injection::Exact,
         _ => Injection::Implicit,
     };
     let fig = Fig1::record();
@@ -15,9 +16,11 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(DEFAULT_DT);
     let mut oc = fig.runtime(inj, dt, DEFAULT_EPS);
-    let rc = fig.c_ref(inj, dt, DEFAULT_EPS);
     let c = std::env::args().nth(2).as_deref() == Some("c");
+    // The C reference has only the sub-stepped schemes.
+    let rc = fig.c_ref(if c { inj } else { Injection::Implicit }, dt, DEFAULT_EPS);
     let mut acc = 0.0;
+    let t0 = std::time::Instant::now();
     for _ in 0..300 {
         acc += if c {
             replay::c_ref(&fig, &rc, |_, _, _| {})
@@ -25,5 +28,6 @@ fn main() {
             replay::runtime(&fig, &mut oc, |_, _, _| {})
         };
     }
-    println!("{acc}");
+    let t = t0.elapsed().as_secs_f64() / 300.0 / fig.steps() as f64;
+    println!("{acc}: {:.0} ns per step", t * 1e9);
 }

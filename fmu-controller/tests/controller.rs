@@ -288,9 +288,9 @@ fn tunable_parameters_act_from_the_next_step_and_bad_ones_are_refused() {
     assert_eq!(f.reals(&[l.x_hat, l.x_hat + 1]), x_hat);
 
     assert_eq!(
-        f.set_integer(l.injection, 3),
+        f.set_integer(l.injection, Injection::ALL.len() as i32),
         ERROR,
-        "injection code 3 does not exist"
+        "the injection code after the last does not exist"
     );
     assert_eq!(f.get_integer(l.injection), (OK, Injection::Implicit.code()));
     assert_eq!(f.set_reals(&[l.alpha], &[-1.0]), ERROR, "alpha < 0");

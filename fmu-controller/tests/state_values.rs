@@ -148,14 +148,14 @@ fn crafted_values_in_state_bytes_are_refused() {
             &[&format!("Real {name} is NaN")],
         );
     }
-    // An Integer outside its range (injection is 0..=2).
+    // An Integer outside its range (injection is 0..=3).
     let inj = slot(&f.integers, "injection");
     let mut c = b.clone();
     let at = f.integer_at(inj);
     c[at..at + 4].copy_from_slice(&7i32.to_le_bytes());
     f.refused(
         &seal(c),
-        &["Integer injection = 7", "outside [min, max] = [0, 2]"],
+        &["Integer injection = 7", "outside [min, max] = [0, 3]"],
     );
     // Times: NaN/inf time, last successful time, start time.
     for (k, what) in [

@@ -237,19 +237,7 @@ pub(super) fn exact_step(
     let m = if d.alpha > 0.0 { d.mbar[0] } else { 0.0 };
     let (c, g1, g2) = (d.c, d.g1, d.g2);
     let cb = dot(c, d.bu);
-    for j in 0..nx {
-        ew.ca[j] = (0..nx).map(|l| c[l] * d.az[l * nx + j]).sum();
-    }
-    for i in 0..nx {
-        ew.gs[i] = d.bu[i] - g2[i] * cb;
-        for j in 0..nx {
-            ew.f[i * nx + j] = d.az[i * nx + j] - g1[i] * c[j];
-            // P A = A - G2 (C A).
-            ew.fs[i * nx + j] = d.az[i * nx + j] - g2[i] * ew.ca[j];
-        }
-    }
-    // Piece length: ||F|| tau <= 1/2 for both fields (max row sum).
-    let bound = row_sum_max(&ew.f, nx).max(row_sum_max(&ew.fs, nx));
+    let bound = fields(d, ew, cb);
     let piece = if bound > 0.0 { 0.5 / bound } else { h };
     let needed = (h / piece).ceil();
     if needed > MAX_SUBSTEPS {
@@ -267,7 +255,7 @@ pub(super) fn exact_step(
     } else {
         on_surface(sigma(&ew.ca, xw), m)
     };
-    let (mut t, mut switches) = (0.0, 0);
+    let (mut t, mut switches, mut pieces) = (0.0, 0, 0);
     while h - t > 1e-15 * h.max(1.0) {
         let tau = (h - t).min(piece);
         let ExactWork {
@@ -288,25 +276,17 @@ pub(super) fn exact_step(
             }
             Mode::Slide => (&fs[..], &gs[..]),
         };
-        // Reaching, the root is usually near: the piece ends at twice the linear estimate of
-        // the reaching time e0 / e'(0) (a piece without the root is followed by another).
-        let mut reach_samples = SAMPLES;
-        let tau = match mode {
-            Mode::Reach(_) if m > 0.0 && switches < MAX_SEGMENTS => {
-                let de: f64 = -(0..nx)
-                    .map(|i| c[i] * (dot(&field[i * nx..(i + 1) * nx], xw) + forcing[i]))
-                    .sum::<f64>();
-                let est = -(y - dot(c, xw)) / de;
-                if est > 0.0 && 2.0 * est < tau {
-                    // So short a piece has one crossing at most: its end brackets it.
-                    reach_samples = 1;
-                    2.0 * est
-                } else {
-                    tau
-                }
+        // Reaching, the root is usually near: a short piece first (bounded in number, so that
+        // an e creeping towards 0 cannot shrink the pieces forever). One crossing at most in it:
+        // its end brackets the root.
+        let short = match mode {
+            Mode::Reach(_) if m > 0.0 && pieces < MAX_SEGMENTS => {
+                short_reach(c, field, forcing, xw, y).filter(|&t2| t2 < tau)
             }
-            _ => tau,
+            _ => None,
         };
+        let (tau, reach_samples) = short.map_or((tau, SAMPLES), |t2| (t2, 1));
+        pieces += 1;
         let sr = series(field, forcing, xw, tau, v);
         // Events, as roots of w . x(tau) - level: e = y - C x leaving the sign s (w = C,
         // level y), or |sigma| = |C A_z x + C b| reaching m while sliding (w = C A_z). A piece
@@ -342,6 +322,35 @@ pub(super) fn exact_step(
         }
     }
     Ok(())
+}
+
+/// F = A_z - G1 C, the sliding field P A_z = A_z - G2 (C A_z) and forcing P B_z u, C A_z; returns
+/// the larger max row sum of F and P A_z (pieces keep ||F|| tau <= 1/2).
+fn fields(d: &Data, ew: &mut ExactWork, cb: f64) -> f64 {
+    let nx = d.bu.len();
+    let (c, g1, g2) = (d.c, d.g1, d.g2);
+    for j in 0..nx {
+        ew.ca[j] = (0..nx).map(|l| c[l] * d.az[l * nx + j]).sum();
+    }
+    for i in 0..nx {
+        ew.gs[i] = d.bu[i] - g2[i] * cb;
+        for j in 0..nx {
+            ew.f[i * nx + j] = d.az[i * nx + j] - g1[i] * c[j];
+            ew.fs[i * nx + j] = d.az[i * nx + j] - g2[i] * ew.ca[j];
+        }
+    }
+    row_sum_max(&ew.f, nx).max(row_sum_max(&ew.fs, nx))
+}
+
+/// Twice the linear estimate e / -e'(0) of the reaching time along x' = field x + forcing,
+/// if e is moving towards 0.
+fn short_reach(c: &[f64], field: &[f64], forcing: &[f64], x: &[f64], y: f64) -> Option<f64> {
+    let nx = x.len();
+    let de: f64 = -(0..nx)
+        .map(|i| c[i] * (dot(&field[i * nx..(i + 1) * nx], x) + forcing[i]))
+        .sum::<f64>();
+    let est = -(y - dot(c, x)) / de;
+    (est > 0.0).then_some(2.0 * est)
 }
 
 /// The mode at e = 0: sliding while |sigma| <= m, else leaving into sign(sigma).

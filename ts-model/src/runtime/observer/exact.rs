@@ -14,7 +14,7 @@
 //! which uses matrix exponentials and brentq; dt plays no role.
 
 use super::super::{StepError, MAX_SUBSTEPS};
-use super::kernels::Data;
+use super::kernels::{dot, Data};
 
 /// Taylor terms at most (||F|| tau <= 1/2 needs about 16 for rounding).
 const MAX_TERMS: usize = 24;
@@ -80,9 +80,8 @@ impl Series<'_> {
     fn state(&self, x0: &[f64], tau: f64, out: &mut [f64]) {
         out.copy_from_slice(x0);
         let mut c = 1.0;
-        for k in 0..self.terms {
-            c *= tau * INV[k];
-            let vk = &self.v[k * self.nx..(k + 1) * self.nx];
+        for (vk, inv) in self.v.chunks_exact(self.nx).zip(&INV).take(self.terms) {
+            c *= tau * inv;
             for (o, v) in out.iter_mut().zip(vk) {
                 *o += c * v;
             }
@@ -326,6 +325,8 @@ pub(super) fn exact_step(
 
 /// F = A_z - G1 C, the sliding field P A_z = A_z - G2 (C A_z) and forcing P B_z u, C A_z; returns
 /// the larger max row sum of F and P A_z (pieces keep ||F|| tau <= 1/2).
+// Index loops: row-major n_x x n_x matrices, as in kernels.rs.
+#[allow(clippy::needless_range_loop)]
 fn fields(d: &Data, ew: &mut ExactWork, cb: f64) -> f64 {
     let nx = d.bu.len();
     let (c, g1, g2) = (d.c, d.g1, d.g2);
@@ -370,13 +371,4 @@ fn row_sum_max(a: &[f64], n: usize) -> f64 {
 
 fn norm_inf(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
-}
-
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = 0.0;
-    for i in 0..a.len() {
-        acc += a[i] * b[i];
-    }
-    acc
 }

@@ -260,7 +260,7 @@ fn implicit_error(vecs: &[f64], mu: &[f64], dt: f64, r: &[f64], q: &mut [f64], e
 /// a . b over the first a.len() entries, as an index loop: for the handful of entries here
 /// this compiles to a tighter loop than the zip/sum iterator chain.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = 0.0;
     for i in 0..a.len() {
         acc += a[i] * b[i];

@@ -35,7 +35,7 @@ fn controller(c: &mut Criterion) {
     let fig = Fig1::record();
     let mut g = group(c, "controller step h=1ms dt=1e-4", &fig);
     let mut fmu = fmus().map(|d| ControllerFmu::open(&d.join("controller.fmu"), &fig).unwrap());
-    for inj in Injection::ALL {
+    for inj in Injection::SUBSTEPPED {
         let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
         g.bench_function(BenchmarkId::new("C -O2", inj.name()), |b| {
             b.iter(|| replay::c_ref(&fig, black_box(&rc), |_, _, _| {}))

@@ -111,14 +111,8 @@ pub fn compute(
         );
         return Ok(out);
     };
-    let (nx, nu) = (model.nx(), model.nu());
-    if region.x.len() != nx || (!region.u.is_empty() && region.u.len() != nu) {
-        return Err(DesignError::Bounds(format!(
-            "region has {} state and {} input ranges, the model {nx} states and {nu} inputs",
-            region.x.len(),
-            region.u.len()
-        )));
-    }
+    crate::rigorous::check_region(model, region)?;
+    let nx = model.nx();
     let mut sampler = Sampler::new(model)?;
     // k2..k5 over x only. (A diagnostic only: skipped where even 2 points per axis exceed the cap.)
     if 2f64.powi(nx as i32) <= GRID_CAP as f64 {

@@ -339,25 +339,26 @@ impl ScalarVariable {
         self
     }
     /// Minimum of a Real or Integer, of the variable's type (panics otherwise, see [`Self::start`]).
-    pub fn min(mut self, value: impl Into<Start>) -> Self {
-        match (&mut self.kind, value.into()) {
-            (Kind::Real(a), Start::Real(v)) => a.min = Some(v),
-            (Kind::Integer(a), Start::Integer(v)) => a.min = Some(v),
-            (_, v) => panic!(
-                "variable {}: min {v:?} does not fit its type {}",
-                self.name,
-                self.base_type()
-            ),
-        }
-        self
+    pub fn min(self, value: impl Into<Start>) -> Self {
+        self.limit("min", value.into(), |a| &mut a.min, |a| &mut a.min)
     }
     /// Maximum of a Real or Integer, of the variable's type.
-    pub fn max(mut self, value: impl Into<Start>) -> Self {
-        match (&mut self.kind, value.into()) {
-            (Kind::Real(a), Start::Real(v)) => a.max = Some(v),
-            (Kind::Integer(a), Start::Integer(v)) => a.max = Some(v),
+    pub fn max(self, value: impl Into<Start>) -> Self {
+        self.limit("max", value.into(), |a| &mut a.max, |a| &mut a.max)
+    }
+    /// Sets the limit `which` (min or max) that `real` and `integer` select.
+    fn limit(
+        mut self,
+        which: &str,
+        value: Start,
+        real: fn(&mut RealAttrs) -> &mut Option<f64>,
+        integer: fn(&mut IntegerAttrs) -> &mut Option<i32>,
+    ) -> Self {
+        match (&mut self.kind, value) {
+            (Kind::Real(a), Start::Real(v)) => *real(a) = Some(v),
+            (Kind::Integer(a), Start::Integer(v)) => *integer(a) = Some(v),
             (_, v) => panic!(
-                "variable {}: max {v:?} does not fit its type {}",
+                "variable {}: {which} {v:?} does not fit its type {}",
                 self.name,
                 self.base_type()
             ),

@@ -60,6 +60,16 @@ impl<const N: usize> Dual<N> {
         }
         Dual { v, g }
     }
+
+    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
+    /// point, else one that may jump wherever `self` varies.
+    fn piecewise_constant(&self, v: Interval) -> Self {
+        if v.is_point() {
+            Dual::from_interval(v)
+        } else {
+            Dual::jumpy(v, &[self])
+        }
+    }
 }
 
 impl<const N: usize> ExprScalar for Dual<N> {
@@ -247,28 +257,13 @@ impl<const N: usize> ExprScalar for Dual<N> {
         }
     }
     fn sign(&self) -> Self {
-        let v = self.v.sign();
-        if v.is_point() {
-            Dual::from_interval(v)
-        } else {
-            Dual::jumpy(v, &[self])
-        }
+        self.piecewise_constant(self.v.sign())
     }
     fn floor(&self) -> Self {
-        let v = self.v.floor();
-        if v.is_point() {
-            Dual::from_interval(v)
-        } else {
-            Dual::jumpy(v, &[self])
-        }
+        self.piecewise_constant(self.v.floor())
     }
     fn ceil(&self) -> Self {
-        let v = self.v.ceil();
-        if v.is_point() {
-            Dual::from_interval(v)
-        } else {
-            Dual::jumpy(v, &[self])
-        }
+        self.piecewise_constant(self.v.ceil())
     }
 }
 

@@ -151,23 +151,22 @@ impl Interval {
     }
 
     pub fn ln(&self) -> Interval {
-        if self.is_nan() || self.lo < 0.0 {
-            return Interval::NAN;
-        }
-        if self.lo == 1.0 && self.hi == 1.0 {
-            return Interval::ZERO;
-        }
-        self.increasing(f64::ln, f64::NEG_INFINITY, f64::INFINITY)
+        self.logarithm(f64::ln)
     }
 
     pub fn log10(&self) -> Interval {
+        self.logarithm(f64::log10)
+    }
+
+    /// `log` (ln or log10) over its domain x >= 0, exactly 0 at the point 1.
+    fn logarithm(&self, log: fn(f64) -> f64) -> Interval {
         if self.is_nan() || self.lo < 0.0 {
             return Interval::NAN;
         }
         if self.lo == 1.0 && self.hi == 1.0 {
             return Interval::ZERO;
         }
-        self.increasing(f64::log10, f64::NEG_INFINITY, f64::INFINITY)
+        self.increasing(log, f64::NEG_INFINITY, f64::INFINITY)
     }
 
     pub fn abs(&self) -> Interval {
@@ -200,23 +199,11 @@ impl Interval {
     }
 
     pub fn min(&self, b: &Interval) -> Interval {
-        if self.is_nan() || b.is_nan() {
-            return Interval::NAN;
-        }
-        Interval {
-            lo: self.lo.min(b.lo),
-            hi: self.hi.min(b.hi),
-        }
+        self.endpoint_wise(b, f64::min, f64::min)
     }
 
     pub fn max(&self, b: &Interval) -> Interval {
-        if self.is_nan() || b.is_nan() {
-            return Interval::NAN;
-        }
-        Interval {
-            lo: self.lo.max(b.lo),
-            hi: self.hi.max(b.hi),
-        }
+        self.endpoint_wise(b, f64::max, f64::max)
     }
 
     /// The exponent as an integer if it is a point with an integer value (|n| <= 1024).

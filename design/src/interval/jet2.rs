@@ -109,6 +109,16 @@ impl<const N: usize> Jet2<N> {
         let d2 = r.sqr().mul(&r).scale(2.0);
         self.chain(r, d1, d2)
     }
+
+    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
+    /// point, else one that may jump wherever `self` varies.
+    fn piecewise_constant(&self, v: Interval) -> Self {
+        if v.is_point() {
+            Jet2::from_interval(v)
+        } else {
+            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
+        }
+    }
 }
 
 impl<const N: usize> ExprScalar for Jet2<N> {
@@ -312,28 +322,13 @@ impl<const N: usize> ExprScalar for Jet2<N> {
         }
     }
     fn sign(&self) -> Self {
-        let v = self.v.sign();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.sign())
     }
     fn floor(&self) -> Self {
-        let v = self.v.floor();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.floor())
     }
     fn ceil(&self) -> Self {
-        let v = self.v.ceil();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.ceil())
     }
 }
 

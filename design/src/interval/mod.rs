@@ -194,20 +194,11 @@ mod enclosure_tests {
                         continue;
                     }
                     for k in 0..2 {
-                        if !vd.g[k].is_nan() {
+                        for (ad, enc) in [("dual", vd.g[k]), ("jet", vj.g[k])] {
                             assert!(
-                                within(g[k], &vd.g[k], 1e-4),
-                                "{src}: d/d{k} = {} not in {:?} at {p:?} in {bx:?}",
-                                g[k],
-                                vd.g[k]
-                            );
-                        }
-                        if !vj.g[k].is_nan() {
-                            assert!(
-                                within(g[k], &vj.g[k], 1e-4),
-                                "{src}: jet d/d{k} = {} not in {:?}",
-                                g[k],
-                                vj.g[k]
+                                enc.is_nan() || within(g[k], &enc, 1e-4),
+                                "{src}: {ad} d/d{k} = {} not in {enc:?} at {p:?} in {bx:?}",
+                                g[k]
                             );
                         }
                     }

@@ -94,12 +94,24 @@ impl Interval {
     }
 
     pub fn hull(&self, o: &Interval) -> Interval {
-        if self.is_nan() || o.is_nan() {
+        self.endpoint_wise(o, f64::min, f64::max)
+    }
+
+    /// [lo(a.lo, b.lo), hi(a.hi, b.hi)], NaN if either is: hull, min and max, whose endpoints
+    /// are exact (no rounding).
+    #[inline]
+    pub(super) fn endpoint_wise(
+        &self,
+        b: &Interval,
+        lo: fn(f64, f64) -> f64,
+        hi: fn(f64, f64) -> f64,
+    ) -> Interval {
+        if self.is_nan() || b.is_nan() {
             return Interval::NAN;
         }
         Interval {
-            lo: self.lo.min(o.lo),
-            hi: self.hi.max(o.hi),
+            lo: lo(self.lo, b.lo),
+            hi: hi(self.hi, b.hi),
         }
     }
 

@@ -17,88 +17,27 @@ pub trait IScalar: ExprScalar + Copy {
     fn jump(v: Interval, deps: &[Self]) -> Self;
 }
 
-impl ExprScalar for Interval {
-    fn constant(c: f64) -> Self {
-        Interval::point(c)
-    }
-    fn neg(&self) -> Self {
-        Interval::neg(self)
-    }
-    fn add(&self, b: &Self) -> Self {
-        Interval::add(self, b)
-    }
-    fn sub(&self, b: &Self) -> Self {
-        Interval::sub(self, b)
-    }
-    fn mul(&self, b: &Self) -> Self {
-        Interval::mul(self, b)
-    }
-    fn div(&self, b: &Self) -> Self {
-        Interval::div(self, b)
-    }
-    fn pow(&self, b: &Self) -> Self {
-        Interval::pow(self, b)
-    }
-    fn atan2(&self, b: &Self) -> Self {
-        Interval::atan2(self, b)
-    }
-    fn min(&self, b: &Self) -> Self {
-        Interval::min(self, b)
-    }
-    fn max(&self, b: &Self) -> Self {
-        Interval::max(self, b)
-    }
-    fn sin(&self) -> Self {
-        Interval::sin(self)
-    }
-    fn cos(&self) -> Self {
-        Interval::cos(self)
-    }
-    fn tan(&self) -> Self {
-        Interval::tan(self)
-    }
-    fn asin(&self) -> Self {
-        Interval::asin(self)
-    }
-    fn acos(&self) -> Self {
-        Interval::acos(self)
-    }
-    fn atan(&self) -> Self {
-        Interval::atan(self)
-    }
-    fn sinh(&self) -> Self {
-        Interval::sinh(self)
-    }
-    fn cosh(&self) -> Self {
-        Interval::cosh(self)
-    }
-    fn tanh(&self) -> Self {
-        Interval::tanh(self)
-    }
-    fn exp(&self) -> Self {
-        Interval::exp(self)
-    }
-    fn ln(&self) -> Self {
-        Interval::ln(self)
-    }
-    fn log10(&self) -> Self {
-        Interval::log10(self)
-    }
-    fn sqrt(&self) -> Self {
-        Interval::sqrt(self)
-    }
-    fn abs(&self) -> Self {
-        Interval::abs(self)
-    }
-    fn sign(&self) -> Self {
-        Interval::sign(self)
-    }
-    fn floor(&self) -> Self {
-        Interval::floor(self)
-    }
-    fn ceil(&self) -> Self {
-        Interval::ceil(self)
-    }
+/// Each operation of [`ExprScalar`] is the [`Interval`] method of the same name.
+macro_rules! forward_to_interval {
+    (unary: $($u:ident),*; binary: $($b:ident),* $(,)?) => {
+        impl ExprScalar for Interval {
+            fn constant(c: f64) -> Self {
+                Interval::point(c)
+            }
+            $(fn $u(&self) -> Self {
+                Interval::$u(self)
+            })*
+            $(fn $b(&self, b: &Self) -> Self {
+                Interval::$b(self, b)
+            })*
+        }
+    };
+}
+
+forward_to_interval! {
+    unary: neg, sin, cos, tan, asin, acos, atan, sinh, cosh, tanh, exp, ln, log10, sqrt, abs,
+        sign, floor, ceil;
+    binary: add, sub, mul, div, pow, atan2, min, max,
 }
 
 impl IScalar for Interval {

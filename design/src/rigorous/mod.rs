@@ -36,6 +36,7 @@ use crate::error::DesignError;
 use crate::interval::{Dual, Jet2};
 use nalgebra::DMatrix;
 use search::run;
+pub(crate) use setup::check_region;
 use setup::Setup;
 use ts_model::TsModel;
 

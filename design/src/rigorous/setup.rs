@@ -92,14 +92,8 @@ impl<'a> Setup<'a> {
     }
 }
 
-/// The region, T and the plant have the model's sizes; every range is a finite [lo, hi].
-fn check_sizes(
-    model: &TsModel,
-    region: &Region,
-    plant: &PlantSpec,
-    t: &DMatrix<f64>,
-    n1: usize,
-) -> Result<(), DesignError> {
+/// The region has one range per state of the model and none or one per input.
+pub(crate) fn check_region(model: &TsModel, region: &Region) -> Result<(), DesignError> {
     let (nx, nu) = (model.nx(), model.nu());
     if region.x.len() != nx || (!region.u.is_empty() && region.u.len() != nu) {
         return Err(DesignError::Bounds(format!(
@@ -108,6 +102,19 @@ fn check_sizes(
             region.u.len()
         )));
     }
+    Ok(())
+}
+
+/// The region, T and the plant have the model's sizes; every range is a finite [lo, hi].
+fn check_sizes(
+    model: &TsModel,
+    region: &Region,
+    plant: &PlantSpec,
+    t: &DMatrix<f64>,
+    n1: usize,
+) -> Result<(), DesignError> {
+    check_region(model, region)?;
+    let nx = model.nx();
     if t.shape() != (nx, nx) || n1 > nx {
         return Err(DesignError::Bounds(format!(
             "T is {}x{} and n1 = {n1}, the model has {nx} states",

@@ -43,8 +43,8 @@ pub(super) fn check_info(info: &ModelInfo, p: &mut Vec<Problem>) {
         ("generationTool", info.generation_tool.as_ref()),
     ];
     for (field, text) in texts {
-        if let Some(Err(reason)) = text.map(|t| check_xml_text(t)) {
-            p.push(bad_info(field, text.unwrap(), &reason));
+        if let Some(t) = text {
+            check_text(field, t, p);
         }
     }
     check_default_experiment(info, p);
@@ -78,17 +78,10 @@ fn check_default_experiment(info: &ModelInfo, p: &mut Vec<Problem>) {
 fn check_log_categories(info: &ModelInfo, p: &mut Vec<Problem>) {
     let mut seen = HashSet::new();
     for c in &info.log_categories {
-        if c.name.is_empty() || !seen.insert(c.name.as_str()) {
-            p.push(bad_info(
-                "LogCategories",
-                &c.name,
-                "category names must be non-empty and unique",
-            ));
-        }
-        for t in std::iter::once(&c.name).chain(c.description.as_ref()) {
-            if let Err(reason) = check_xml_text(t) {
-                p.push(bad_info("LogCategories", t, &reason));
-            }
+        let unique = "category names must be non-empty and unique";
+        check_name("LogCategories", &c.name, &mut seen, unique, p);
+        if let Some(d) = &c.description {
+            check_text("LogCategories", d, p);
         }
     }
 }
@@ -96,45 +89,45 @@ fn check_log_categories(info: &ModelInfo, p: &mut Vec<Problem>) {
 fn check_unit_definitions(info: &ModelInfo, p: &mut Vec<Problem>) {
     let mut seen = HashSet::new();
     for u in &info.units {
-        if u.name.is_empty() || !seen.insert(u.name.as_str()) {
-            p.push(bad_info(
-                "UnitDefinitions",
-                &u.name,
-                "unit names must be non-empty and unique",
-            ));
-        }
-        if let Err(reason) = check_xml_text(&u.name) {
-            p.push(bad_info("UnitDefinitions", &u.name, &reason));
-        }
+        let unique = "unit names must be non-empty and unique";
+        check_name("UnitDefinitions", &u.name, &mut seen, unique, p);
         let mut seen_display = HashSet::new();
         for d in &u.display_units {
-            if d.name.is_empty() || !seen_display.insert(d.name.as_str()) {
-                p.push(bad_info(
-                    "UnitDefinitions",
-                    &d.name,
-                    "display unit names must be non-empty and unique within their unit",
-                ));
-            }
-            if let Err(reason) = check_xml_text(&d.name) {
-                p.push(bad_info("UnitDefinitions", &d.name, &reason));
-            }
-            if !(d.factor.is_finite() && d.factor != 0.0 && d.offset.is_finite()) {
-                p.push(bad_info(
-                    "UnitDefinitions",
-                    &d.name,
-                    "DisplayUnit factor must be finite and non-zero, offset finite",
-                ));
-            }
+            let unique = "display unit names must be non-empty and unique within their unit";
+            check_name("UnitDefinitions", &d.name, &mut seen_display, unique, p);
+            check_scale("DisplayUnit", &d.name, d.factor, d.offset, p);
         }
         if let Some(b) = &u.base {
-            if !(b.factor.is_finite() && b.factor != 0.0 && b.offset.is_finite()) {
-                p.push(bad_info(
-                    "UnitDefinitions",
-                    &u.name,
-                    "BaseUnit factor must be finite and non-zero, offset finite",
-                ));
-            }
+            check_scale("BaseUnit", &u.name, b.factor, b.offset, p);
         }
+    }
+}
+
+/// A name of `field`: non-empty and not in `seen` (else `unique`, the rule), and XML text.
+fn check_name<'a>(
+    field: &'static str,
+    name: &'a str,
+    seen: &mut HashSet<&'a str>,
+    unique: &str,
+    p: &mut Vec<Problem>,
+) {
+    if name.is_empty() || !seen.insert(name) {
+        p.push(bad_info(field, name, unique));
+    }
+    check_text(field, name, p);
+}
+
+fn check_text(field: &'static str, text: &str, p: &mut Vec<Problem>) {
+    if let Err(reason) = check_xml_text(text) {
+        p.push(bad_info(field, text, &reason));
+    }
+}
+
+/// value_SI = factor * value + offset of a `<BaseUnit>` or `<DisplayUnit>` (`element`).
+fn check_scale(element: &str, name: &str, factor: f64, offset: f64, p: &mut Vec<Problem>) {
+    if !(factor.is_finite() && factor != 0.0 && offset.is_finite()) {
+        let reason = format!("{element} factor must be finite and non-zero, offset finite");
+        p.push(bad_info("UnitDefinitions", name, &reason));
     }
 }
 

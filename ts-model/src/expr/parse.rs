@@ -67,29 +67,36 @@ impl Parser<'_> {
     }
 
     pub(super) fn expr(&mut self) -> Result<(), PErr> {
-        self.term()?;
-        loop {
-            let (f, col) = match self.peek() {
-                Some(Tok::Plus) => (Bin::Add, self.col()),
-                Some(Tok::Minus) => (Bin::Sub, self.col()),
-                _ => return Ok(()),
-            };
-            self.pos += 1;
-            self.term()?;
-            self.emit_bin(f, col);
-        }
+        self.left_assoc(Self::term, |t| match t {
+            Tok::Plus => Some(Bin::Add),
+            Tok::Minus => Some(Bin::Sub),
+            _ => None,
+        })
     }
 
     fn term(&mut self) -> Result<(), PErr> {
-        self.unary()?;
+        self.left_assoc(Self::unary, |t| match t {
+            Tok::Star => Some(Bin::Mul),
+            Tok::Slash => Some(Bin::Div),
+            _ => None,
+        })
+    }
+
+    /// One left-associative precedence level: `operand (op operand)*`, `op` the tokens `of`
+    /// maps to an operator.
+    fn left_assoc(
+        &mut self,
+        operand: fn(&mut Self) -> Result<(), PErr>,
+        of: fn(&Tok) -> Option<Bin>,
+    ) -> Result<(), PErr> {
+        operand(self)?;
         loop {
-            let (f, col) = match self.peek() {
-                Some(Tok::Star) => (Bin::Mul, self.col()),
-                Some(Tok::Slash) => (Bin::Div, self.col()),
-                _ => return Ok(()),
+            let Some(f) = self.peek().and_then(of) else {
+                return Ok(());
             };
+            let col = self.col();
             self.pos += 1;
-            self.unary()?;
+            operand(self)?;
             self.emit_bin(f, col);
         }
     }

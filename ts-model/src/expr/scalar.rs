@@ -37,128 +37,45 @@ pub trait ExprScalar: Clone {
     fn ceil(&self) -> Self;
 }
 
-impl ExprScalar for f64 {
-    fn constant(c: f64) -> Self {
-        c
-    }
-    fn neg(&self) -> Self {
-        Un::Neg.apply(*self)
-    }
-    fn add(&self, b: &Self) -> Self {
-        Bin::Add.apply(*self, *b)
-    }
-    fn sub(&self, b: &Self) -> Self {
-        Bin::Sub.apply(*self, *b)
-    }
-    fn mul(&self, b: &Self) -> Self {
-        Bin::Mul.apply(*self, *b)
-    }
-    fn div(&self, b: &Self) -> Self {
-        Bin::Div.apply(*self, *b)
-    }
-    fn pow(&self, b: &Self) -> Self {
-        Bin::Pow.apply(*self, *b)
-    }
-    fn atan2(&self, b: &Self) -> Self {
-        Bin::Atan2.apply(*self, *b)
-    }
-    fn min(&self, b: &Self) -> Self {
-        Bin::Min.apply(*self, *b)
-    }
-    fn max(&self, b: &Self) -> Self {
-        Bin::Max.apply(*self, *b)
-    }
-    fn sin(&self) -> Self {
-        Un::Sin.apply(*self)
-    }
-    fn cos(&self) -> Self {
-        Un::Cos.apply(*self)
-    }
-    fn tan(&self) -> Self {
-        Un::Tan.apply(*self)
-    }
-    fn asin(&self) -> Self {
-        Un::Asin.apply(*self)
-    }
-    fn acos(&self) -> Self {
-        Un::Acos.apply(*self)
-    }
-    fn atan(&self) -> Self {
-        Un::Atan.apply(*self)
-    }
-    fn sinh(&self) -> Self {
-        Un::Sinh.apply(*self)
-    }
-    fn cosh(&self) -> Self {
-        Un::Cosh.apply(*self)
-    }
-    fn tanh(&self) -> Self {
-        Un::Tanh.apply(*self)
-    }
-    fn exp(&self) -> Self {
-        Un::Exp.apply(*self)
-    }
-    fn ln(&self) -> Self {
-        Un::Ln.apply(*self)
-    }
-    fn log10(&self) -> Self {
-        Un::Log10.apply(*self)
-    }
-    fn sqrt(&self) -> Self {
-        Un::Sqrt.apply(*self)
-    }
-    fn abs(&self) -> Self {
-        Un::Abs.apply(*self)
-    }
-    fn sign(&self) -> Self {
-        Un::Sign.apply(*self)
-    }
-    fn floor(&self) -> Self {
-        Un::Floor.apply(*self)
-    }
-    fn ceil(&self) -> Self {
-        Un::Ceil.apply(*self)
-    }
+/// The f64 implementation and the dispatch from [`Un`] and [`Bin`] to [`ExprScalar`], written
+/// from one list of (method, operator) pairs so that a new function is one entry.
+macro_rules! expr_ops {
+    (unary: $($u:ident $U:ident),*; binary: $($b:ident $B:ident),* $(,)?) => {
+        impl ExprScalar for f64 {
+            fn constant(c: f64) -> Self {
+                c
+            }
+            $(fn $u(&self) -> Self {
+                Un::$U.apply(*self)
+            })*
+            $(fn $b(&self, b: &Self) -> Self {
+                Bin::$B.apply(*self, *b)
+            })*
+        }
+
+        impl Un {
+            pub(super) fn apply_to<T: ExprScalar>(self, a: &T) -> T {
+                match self {
+                    $(Un::$U => a.$u(),)*
+                }
+            }
+        }
+
+        impl Bin {
+            pub(super) fn apply_to<T: ExprScalar>(self, a: &T, b: &T) -> T {
+                match self {
+                    $(Bin::$B => a.$b(b),)*
+                }
+            }
+        }
+    };
 }
 
-impl Un {
-    pub(super) fn apply_to<T: ExprScalar>(self, a: &T) -> T {
-        match self {
-            Un::Neg => a.neg(),
-            Un::Sin => a.sin(),
-            Un::Cos => a.cos(),
-            Un::Tan => a.tan(),
-            Un::Asin => a.asin(),
-            Un::Acos => a.acos(),
-            Un::Atan => a.atan(),
-            Un::Sinh => a.sinh(),
-            Un::Cosh => a.cosh(),
-            Un::Tanh => a.tanh(),
-            Un::Exp => a.exp(),
-            Un::Ln => a.ln(),
-            Un::Log10 => a.log10(),
-            Un::Sqrt => a.sqrt(),
-            Un::Abs => a.abs(),
-            Un::Sign => a.sign(),
-            Un::Floor => a.floor(),
-            Un::Ceil => a.ceil(),
-        }
-    }
-}
-
-impl Bin {
-    pub(super) fn apply_to<T: ExprScalar>(self, a: &T, b: &T) -> T {
-        match self {
-            Bin::Add => a.add(b),
-            Bin::Sub => a.sub(b),
-            Bin::Mul => a.mul(b),
-            Bin::Div => a.div(b),
-            Bin::Pow => a.pow(b),
-            Bin::Atan2 => a.atan2(b),
-            Bin::Min => a.min(b),
-            Bin::Max => a.max(b),
-        }
-    }
+expr_ops! {
+    unary: neg Neg, sin Sin, cos Cos, tan Tan, asin Asin, acos Acos, atan Atan, sinh Sinh,
+        cosh Cosh, tanh Tanh, exp Exp, ln Ln, log10 Log10, sqrt Sqrt, abs Abs, sign Sign,
+        floor Floor, ceil Ceil;
+    binary: add Add, sub Sub, mul Mul, div Div, pow Pow, atan2 Atan2, min Min, max Max,
 }
 
 impl Expr {

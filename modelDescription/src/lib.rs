@@ -23,7 +23,7 @@ pub use info::{
     BaseUnit, CoSimulationCapabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelInfo,
     NamingConvention, Unit, LOG_CATEGORIES,
 };
-pub use kind::{ExportInputs, Exported, FmuPackage};
+pub use kind::{tsfmu_model_info, Description, ExportInputs, Exported, FmuPackage};
 pub use render::{escape_attr, format_f64, render};
 pub use rules::{
     allowed_initials, is_initial_known, is_initial_unknown, is_output_known, legal_pair, settable,

@@ -6,7 +6,7 @@
 
 use std::fs::{File, Metadata, OpenOptions};
 use std::io::{self, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Largest model or design file read: 64 MiB (the paper example is 2 KiB; a 1000-rule model with
 /// n_x = 40 is about 40 MiB of text).
@@ -124,4 +124,30 @@ pub fn read_regular_to_string(path: &Path, max: u64) -> io::Result<String> {
             ),
         )
     })
+}
+
+/// A file of an FMU's resources folder that could not be read, with its path.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot read {}: {source}", path.display())]
+pub struct ReadError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why (an `InvalidData` error for text that is not UTF-8).
+    pub source: io::Error,
+}
+
+/// The text of `dir/name` ([`read_regular`], at most [`MAX_FILE_BYTES`]): what an FMU reads
+/// from its resources folder at fmi2Instantiate, where a FIFO must not hang the call.
+pub fn read_resource_text(dir: &Path, name: &str) -> Result<String, ReadError> {
+    let bytes = read_resource(dir, name)?;
+    String::from_utf8(bytes).map_err(|e| ReadError {
+        path: dir.join(name),
+        source: io::Error::new(io::ErrorKind::InvalidData, e),
+    })
+}
+
+/// The bytes of `dir/name`, as [`read_resource_text`] reads them.
+pub fn read_resource(dir: &Path, name: &str) -> Result<Vec<u8>, ReadError> {
+    let path = dir.join(name);
+    read_regular(&path, MAX_FILE_BYTES).map_err(|source| ReadError { path, source })
 }

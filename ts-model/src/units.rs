@@ -26,6 +26,11 @@ impl Units {
         self.of.get(name)
     }
 
+    /// The Real `name` at value reference `vr` with the unit the file gives `quantity`.
+    pub fn real(&self, name: impl Into<String>, vr: u32, quantity: &str) -> ScalarVariable {
+        self.apply(ScalarVariable::real(name, vr), quantity)
+    }
+
     /// `v` with the unit and display unit the file gives variable `name` (unchanged if none).
     pub fn apply(&self, v: ScalarVariable, name: &str) -> ScalarVariable {
         match self.get(name) {

@@ -17,12 +17,27 @@ impl<const N: usize> Dual<N> {
 
     /// Times an interval constant.
     fn times(&self, c: &Interval) -> Self {
+        self.map(|x| x.mul(c))
+    }
+
+    /// `f` of the value and of each gradient entry: a linear map.
+    #[inline]
+    fn map(&self, f: impl Fn(&Interval) -> Interval) -> Self {
+        Dual {
+            v: f(&self.v),
+            g: self.g.map(|gi| f(&gi)),
+        }
+    }
+
+    /// `f` of the values and of each pair of gradient entries of `self` and `b`: a sum.
+    #[inline]
+    fn zip(&self, b: &Self, f: impl Fn(&Interval, &Interval) -> Interval) -> Self {
         let mut g = self.g;
-        for gi in g.iter_mut() {
-            *gi = gi.mul(c);
+        for (gi, bi) in g.iter_mut().zip(&b.g) {
+            *gi = f(gi, bi);
         }
         Dual {
-            v: self.v.mul(c),
+            v: f(&self.v, &b.v),
             g,
         }
     }
@@ -80,31 +95,13 @@ impl<const N: usize> ExprScalar for Dual<N> {
         }
     }
     fn neg(&self) -> Self {
-        let mut g = self.g;
-        for gi in g.iter_mut() {
-            *gi = gi.neg();
-        }
-        Dual { v: self.v.neg(), g }
+        self.map(Interval::neg)
     }
     fn add(&self, b: &Self) -> Self {
-        let mut g = self.g;
-        for (gi, bi) in g.iter_mut().zip(&b.g) {
-            *gi = gi.add(bi);
-        }
-        Dual {
-            v: self.v.add(&b.v),
-            g,
-        }
+        self.zip(b, Interval::add)
     }
     fn sub(&self, b: &Self) -> Self {
-        let mut g = self.g;
-        for (gi, bi) in g.iter_mut().zip(&b.g) {
-            *gi = gi.sub(bi);
-        }
-        Dual {
-            v: self.v.sub(&b.v),
-            g,
-        }
+        self.zip(b, Interval::sub)
     }
     fn mul(&self, b: &Self) -> Self {
         if b.is_const() {
@@ -281,14 +278,7 @@ impl<const N: usize> IScalar for Dual<N> {
         Dual { v, g: self.g }
     }
     fn scale(&self, c: f64) -> Self {
-        let mut g = self.g;
-        for gi in g.iter_mut() {
-            *gi = gi.scale(c);
-        }
-        Dual {
-            v: self.v.scale(c),
-            g,
-        }
+        self.map(|x| x.scale(c))
     }
     fn clamp01(&self) -> Self {
         let v = IScalar::clamp01(&self.v);

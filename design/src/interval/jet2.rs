@@ -23,12 +23,18 @@ impl<const N: usize> Jet2<N> {
 
     /// Times an interval constant.
     fn times(&self, c: &Interval) -> Self {
+        self.map(|x| x.mul(c))
+    }
+
+    /// `f` of the value, of each gradient entry and of each kept Hessian entry: a linear map.
+    #[inline]
+    fn map(&self, f: impl Fn(&Interval) -> Interval) -> Self {
         let mut r = *self;
-        r.v = self.v.mul(c);
+        r.v = f(&self.v);
         for i in 0..N {
-            r.g[i] = self.g[i].mul(c);
+            r.g[i] = f(&self.g[i]);
             for j in i..N {
-                r.h[i][j] = self.h[i][j].mul(c);
+                r.h[i][j] = f(&self.h[i][j]);
             }
         }
         r
@@ -347,15 +353,7 @@ impl<const N: usize> IScalar for Jet2<N> {
         Jet2 { v, ..self }
     }
     fn scale(&self, c: f64) -> Self {
-        let mut r = *self;
-        r.v = self.v.scale(c);
-        for i in 0..N {
-            r.g[i] = self.g[i].scale(c);
-            for j in i..N {
-                r.h[i][j] = self.h[i][j].scale(c);
-            }
-        }
-        r
+        self.map(|x| x.scale(c))
     }
     fn clamp01(&self) -> Self {
         if self.v.is_nan() {

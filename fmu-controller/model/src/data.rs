@@ -1,9 +1,10 @@
 //! The model data of a controller FMU: `resources/model.toml` and `resources/design.json`, or,
 //! without resources, the embedded paper example with its published gains (63)-(64).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use ts_model::design_file::{digest, ControllerGains, DesignFile, FORMAT};
 use ts_model::runtime::closed_loop::published_gains;
+use ts_model::regular_file::{read_resource, read_resource_text, ReadError};
 use ts_model::runtime::{ObserverController, ParamError};
 use ts_model::TsModel;
 
@@ -15,11 +16,8 @@ pub const DESIGN_FILE: &str = "design.json";
 /// Model data that cannot be used; each names the file and the problem.
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
-    #[error("cannot read {}: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Read(#[from] ReadError),
     #[error(transparent)]
     Model(#[from] ts_model::file::ModelError),
     #[error("{origin}: not a design file: {message}")]
@@ -107,25 +105,13 @@ impl ControllerData {
 
     /// Reads `dir/model.toml` and `dir/design.json`.
     pub fn from_resources(dir: &Path) -> Result<ControllerData, DataError> {
-        let read = |name: &str| {
-            let path = dir.join(name);
-            // Regular files only, non-blocking, capped: a FIFO must not hang fmi2Instantiate.
-            ts_model::regular_file::read_regular(&path, ts_model::regular_file::MAX_FILE_BYTES)
-                .map_err(|source| DataError::Read { path, source })
-        };
-        let model_path = dir.join(MODEL_FILE);
-        let model_bytes = read(MODEL_FILE)?;
-        let model_toml = String::from_utf8(model_bytes).map_err(|e| DataError::Read {
-            path: model_path.clone(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
-        })?;
-        let design_path = dir.join(DESIGN_FILE);
-        let design_json = read(DESIGN_FILE)?;
+        let model_toml = read_resource_text(dir, MODEL_FILE)?;
+        let design_json = read_resource(dir, DESIGN_FILE)?;
         Self::from_bytes(
             &model_toml,
-            &model_path.display().to_string(),
+            &dir.join(MODEL_FILE).display().to_string(),
             &design_json,
-            &design_path.display().to_string(),
+            &dir.join(DESIGN_FILE).display().to_string(),
         )
     }
 

@@ -27,14 +27,8 @@ pub use fmi2_export::FUNCTION_NAMES;
 pub use model::ObserverController;
 pub use table::{describe, guid, injection_codes, variable_table, Layout, MODEL_IDENTIFIER};
 
-use model_description::{ModelInfo, ScalarVariable};
-
-/// What modelDescription.xml is rendered from: the table and the model info with its GUID.
-#[derive(Debug, Clone)]
-pub struct Description {
-    pub info: ModelInfo,
-    pub variables: Vec<ScalarVariable>,
-}
+/// What modelDescription.xml is rendered from (one type for every kind).
+pub use model_description::Description;
 
 impl ControllerData {
     /// The table of [`variable_table`] with the GUID of [`guid`] filled in.

@@ -3,7 +3,7 @@
 
 use crate::data::DataError;
 use model_description::{
-    matrix_name, model_guid, vector_name, DefaultExperiment, ModelInfo, ScalarVariable,
+    matrix_name, model_guid, tsfmu_model_info, vector_name, ModelInfo, ScalarVariable,
     ValidationErrors,
 };
 use ts_model::design_file::{ControllerGains, Rows};
@@ -176,7 +176,7 @@ fn measured_outputs(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let (ny, ys) = (l.ny, &model.output_names);
     for j in 0..ny {
         v.push(
-            with_unit(model, vy(j), l.y + j as u32, &ys[j])
+            model.units.real(vy(j), l.y + j as u32, &ys[j])
                 .input()
                 .start(0.0)
                 .describe(format!(
@@ -209,7 +209,7 @@ fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             init.extend((0..nx).map(|i| k_name(r, k, i)));
         }
         v.push(
-            with_unit(model, vector_name("u", k + 1), l.u + k as u32, &us[k])
+            model.units.real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .output()
                 .depends_on(&premise_y.iter().map(|&j| vy(j)).collect::<Vec<_>>())
                 .initially_depends_on(&init)
@@ -230,9 +230,7 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for i in 0..nx {
         v.push(
-            with_unit(
-                model,
-                vector_name("x_hat", i + 1),
+            model.units.real(vector_name("x_hat", i + 1),
                 l.x_hat + i as u32,
                 &xs[i],
             )
@@ -246,7 +244,7 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
         let mut init = vec![vy(j)];
         init.extend(all_x0.iter().cloned());
         v.push(
-            with_unit(model, vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
+            model.units.real(vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
                 .output()
                 .depends_on(&[vy(j)])
                 .initially_depends_on(&init)
@@ -370,7 +368,7 @@ fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let xs = &model.state_names;
     for i in 0..nx {
         v.push(
-            with_unit(model, vx0(i), l.x_hat0 + i as u32, &xs[i])
+            model.units.real(vx0(i), l.x_hat0 + i as u32, &xs[i])
                 .parameter()
                 .start(0.0)
                 .describe(format!("initial observer estimate of state {}", xs[i])),
@@ -411,10 +409,9 @@ fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     );
 }
 
-/// The model info: name, description, generation tool, DefaultExperiment, units of `v`.
+/// The model info: name, description, generation tool, units of `v`.
 fn model_info(model: &TsModel, gains: &ControllerGains, v: &[ScalarVariable]) -> ModelInfo {
-    let mut info = ModelInfo::new(format!("{}_controller", model.name), MODEL_IDENTIFIER);
-    info.description = Some(format!(
+    let description = format!(
         "Sliding-mode observer (31) with injection (19) and fuzzy controller u = -K_z x_hat (34) \
          for the TS model {} ({}). Gains: {} (design.json). Integer parameter injection: {}.",
         model.name,
@@ -424,17 +421,9 @@ fn model_info(model: &TsModel, gains: &ControllerGains, v: &[ScalarVariable]) ->
             ts_model::design_file::GainSource::Published => "published with the model",
         },
         injection_codes()
-    ));
-    info.generation_tool = Some(format!("tsfmu {}", env!("CARGO_PKG_VERSION")));
-    info.version = Some(env!("CARGO_PKG_VERSION").to_string());
-    info.default_experiment = DefaultExperiment {
-        start_time: Some(0.0),
-        stop_time: Some(10.0),
-        tolerance: None,
-        step_size: Some(1e-3),
-    };
-    info.units = model_description::units::definitions_for(v);
-    info
+    );
+    let name = format!("{}_controller", model.name);
+    tsfmu_model_info(name, MODEL_IDENTIFIER, description, v)
 }
 
 /// The GUID of a controller FMU: its modelDescription (with a placeholder GUID) plus the exact
@@ -446,9 +435,4 @@ pub fn guid(
     design_json: &[u8],
 ) -> Result<String, ValidationErrors> {
     model_guid(info, vars, &[model_toml.as_bytes(), design_json])
-}
-
-/// The Real `name` at `vr` with the unit the model file gives `quantity`.
-fn with_unit(model: &TsModel, name: String, vr: u32, quantity: &str) -> ScalarVariable {
-    model.units.apply(ScalarVariable::real(name, vr), quantity)
 }

@@ -1,7 +1,8 @@
 //! The model data of a plant FMU: `resources/model.toml`, or the embedded paper example (59)
 //! when the host gives no resource location.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use ts_model::regular_file::{read_resource_text, ReadError};
 use ts_model::TsModel;
 
 /// Name of the model file in the FMU's resources folder.
@@ -10,11 +11,8 @@ pub const MODEL_FILE: &str = "model.toml";
 /// Model data that cannot be used for a plant FMU.
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
-    #[error("cannot read {}: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Read(#[from] ReadError),
     #[error(transparent)]
     Model(#[from] ts_model::file::ModelError),
     #[error("model {model}: {message}")]
@@ -38,19 +36,8 @@ impl PlantData {
 
     /// Reads `dir/model.toml`.
     pub fn from_resources(dir: &Path) -> Result<PlantData, DataError> {
-        let path = dir.join(MODEL_FILE);
-        // Regular files only, non-blocking, capped: a FIFO must not hang fmi2Instantiate.
-        let bytes =
-            ts_model::regular_file::read_regular(&path, ts_model::regular_file::MAX_FILE_BYTES)
-                .map_err(|source| DataError::Read {
-                    path: path.clone(),
-                    source,
-                })?;
-        let text = String::from_utf8(bytes).map_err(|e| DataError::Read {
-            path: path.clone(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
-        })?;
-        Self::from_text(&text, &path.display().to_string())
+        let text = read_resource_text(dir, MODEL_FILE)?;
+        Self::from_text(&text, &dir.join(MODEL_FILE).display().to_string())
     }
 
     /// The paper's plant (59), as embedded in ts-model.

@@ -21,14 +21,8 @@ pub use data::{DataError, PlantData, MODEL_FILE};
 pub use model::Plant;
 pub use table::{describe, guid, variable_table, Layout, MODEL_IDENTIFIER, RESERVED};
 
-use model_description::{ModelInfo, ScalarVariable};
-
-/// What modelDescription.xml is rendered from: the table and the model info with its GUID.
-#[derive(Debug, Clone)]
-pub struct Description {
-    pub info: ModelInfo,
-    pub variables: Vec<ScalarVariable>,
-}
+/// What modelDescription.xml is rendered from (one type for every kind).
+pub use model_description::Description;
 
 impl PlantData {
     /// The table of [`variable_table`] with the GUID of [`guid`] filled in.

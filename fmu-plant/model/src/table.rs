@@ -3,7 +3,7 @@
 
 use crate::data::DataError;
 use model_description::{
-    model_guid, vector_name, DefaultExperiment, ModelInfo, ScalarVariable, ValidationErrors,
+    model_guid, tsfmu_model_info, vector_name, ModelInfo, ScalarVariable, ValidationErrors,
 };
 use ts_model::model::PlantSpec;
 use ts_model::runtime::plant::DEFAULT_DT;
@@ -138,7 +138,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
-            with_unit(model, vector_name("u", k + 1), l.u + k as u32, &us[k])
+            model.units.real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .input()
                 .start(0.0)
                 .describe(format!("plant input {} (held over each step)", us[k])),
@@ -150,7 +150,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             .map(|i| x0_names[i].clone())
             .collect();
         v.push(
-            with_unit(model, vector_name("y", j + 1), l.y + j as u32, &ys[j])
+            model.units.real(vector_name("y", j + 1), l.y + j as u32, &ys[j])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&row)
@@ -166,7 +166,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for i in 0..l.nx {
         v.push(
-            with_unit(model, vector_name("x", i + 1), l.x + i as u32, &xs[i])
+            model.units.real(vector_name("x", i + 1), l.x + i as u32, &xs[i])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&[x0_names[i].clone()])
@@ -175,7 +175,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     }
     for i in 0..l.nx {
         v.push(
-            with_unit(model, x0_names[i].clone(), l.x0 + i as u32, &xs[i])
+            model.units.real(x0_names[i].clone(), l.x0 + i as u32, &xs[i])
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -204,7 +204,7 @@ fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVari
             format!("used in {}", used.join("; "))
         };
         v.push(
-            with_unit(model, name.clone(), l.params + n as u32, name)
+            model.units.real(name.clone(), l.params + n as u32, name)
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(
@@ -214,27 +214,18 @@ fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVari
     }
 }
 
-/// The model info: name, description, generation tool, DefaultExperiment, units of `v`.
+/// The model info: name, description, generation tool, units of `v`.
 fn model_info(model: &TsModel, v: &[ScalarVariable]) -> ModelInfo {
-    let mut info = ModelInfo::new(format!("{}_plant", model.name), MODEL_IDENTIFIER);
-    info.description = Some(format!(
+    let description = format!(
         "Nonlinear plant x' = f(x, u) + R xi, y = C x (1) of the model {} ({}), integrated by \
          classic RK4 with sub-step dt and u held over each communication step. Alone \
          (without a stabilising controller) the plant may be unstable, as the paper's is: its \
          state then grows without bound, and a step is discarded only when x would stop being \
          finite.",
         model.name, model.description
-    ));
-    info.generation_tool = Some(format!("tsfmu {}", env!("CARGO_PKG_VERSION")));
-    info.version = Some(env!("CARGO_PKG_VERSION").to_string());
-    info.default_experiment = DefaultExperiment {
-        start_time: Some(0.0),
-        stop_time: Some(10.0),
-        tolerance: None,
-        step_size: Some(1e-3),
-    };
-    info.units = model_description::units::definitions_for(v);
-    info
+    );
+    let name = format!("{}_plant", model.name);
+    tsfmu_model_info(name, MODEL_IDENTIFIER, description, v)
 }
 
 /// The GUID of a plant FMU: its modelDescription (placeholder GUID) plus the model file bytes.
@@ -244,9 +235,4 @@ pub fn guid(
     model_toml: &str,
 ) -> Result<String, ValidationErrors> {
     model_guid(info, vars, &[model_toml.as_bytes()])
-}
-
-/// The Real `name` at `vr` with the unit the model file gives `quantity`.
-fn with_unit(model: &TsModel, name: String, vr: u32, quantity: &str) -> ScalarVariable {
-    model.units.apply(ScalarVariable::real(name, vr), quantity)
 }

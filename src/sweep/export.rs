@@ -30,6 +30,13 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The plant and every controller, each opened by `open(role, path)`.
+    pub fn open_fmus<F>(&self, open: impl Fn(&'static str, &Path) -> Result<F>) -> Result<(F, Vec<F>)> {
+        let plant = open("plant", &self.plant)?;
+        let controllers = self.controllers.iter().map(|(_, path)| open("controller", path));
+        Ok((plant, controllers.collect::<Result<_>>()?))
+    }
+
     /// Moves exported FMUs into DIR/fmus (after the checks).
     pub fn commit(&mut self) -> Result<()> {
         if let Some((set, plant, ctrls)) = self.pending.take() {
@@ -266,12 +273,7 @@ fn gain_set(
 
 /// Every value the plan sets, checked against the FMUs (exists, settable, fits its type).
 pub fn validate_values(spec: &Spec, p: &Prepared, plan: &[Scenario]) -> Result<()> {
-    let plant = Fmu::open("plant", &p.plant)?;
-    let ctrls: Vec<Fmu> = p
-        .controllers
-        .iter()
-        .map(|(_, path)| Fmu::open("controller", path))
-        .collect::<Result<_>>()?;
+    let (plant, ctrls) = p.open_fmus(Fmu::open)?;
     for (i, v) in spec.vary.iter().enumerate() {
         let mut vals: Vec<f64> = plan.iter().map(|s| s.values[i]).collect();
         vals.sort_by(f64::total_cmp);

@@ -46,12 +46,7 @@ struct Worker<'a> {
 
 impl<'a> Worker<'a> {
     fn new(spec: &'a Spec, p: &'a Prepared) -> Result<Self> {
-        let plant_fmu = SharedFmu::open("plant", &p.plant)?;
-        let ctrl_fmus: Vec<SharedFmu> = p
-            .controllers
-            .iter()
-            .map(|(_, path)| SharedFmu::open("controller", path))
-            .collect::<Result<_>>()?;
+        let (plant_fmu, ctrl_fmus) = p.open_fmus(SharedFmu::open)?;
         let fixed = |f: &SharedFmu, set: &[(String, f64)]| -> Result<Vec<Setter>> {
             set.iter()
                 .map(|(n, v)| f.lookup(n).map(|(vr, k)| (vr, k, *v)))

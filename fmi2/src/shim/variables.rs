@@ -19,50 +19,31 @@ trait Access {
     fn metas<M>(s: &InstanceState<M>) -> &[VarMeta];
 }
 
-struct RealAccess;
-struct IntegerAccess;
-struct BooleanAccess;
+/// One [`Access`] per base type: its value-reference lookup, value array and metadata.
+macro_rules! access {
+    ($($name:ident: $t:ty, $kind:literal, $slot:ident, $array:ident, $meta:ident;)*) => {$(
+        struct $name;
 
-impl Access for RealAccess {
-    type T = f64;
-    const KIND: &'static str = "Real";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.real_slot(vr)
-    }
-    fn array(v: &Values) -> &[f64] {
-        v.real_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.real_meta
-    }
+        impl Access for $name {
+            type T = $t;
+            const KIND: &'static str = $kind;
+            fn slot(v: &Values, vr: u32) -> Option<usize> {
+                v.$slot(vr)
+            }
+            fn array(v: &Values) -> &[$t] {
+                v.$array()
+            }
+            fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
+                &s.$meta
+            }
+        }
+    )*};
 }
 
-impl Access for IntegerAccess {
-    type T = i32;
-    const KIND: &'static str = "Integer";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.integer_slot(vr)
-    }
-    fn array(v: &Values) -> &[i32] {
-        v.integer_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.integer_meta
-    }
-}
-
-impl Access for BooleanAccess {
-    type T = bool;
-    const KIND: &'static str = "Boolean";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.boolean_slot(vr)
-    }
-    fn array(v: &Values) -> &[bool] {
-        v.boolean_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.boolean_meta
-    }
+access! {
+    RealAccess: f64, "Real", real_slot, real_values, real_meta;
+    IntegerAccess: i32, "Integer", integer_slot, integer_values, integer_meta;
+    BooleanAccess: bool, "Boolean", boolean_slot, boolean_values, boolean_meta;
 }
 
 /// Copies the values of `vr[..nvr]` out, after checking every reference (all or nothing).
@@ -97,40 +78,28 @@ unsafe fn get_values<M: Model, A: Access, U>(
     Ok(Status::Ok)
 }
 
-pub unsafe fn get_real<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut f64,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetReal", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, RealAccess, _>(s, vr, nvr, value, |x| x) }
-    })
+/// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean: [`get_values`] with the base type's access and
+/// its conversion to the C type.
+macro_rules! getters {
+    ($($name:ident: $fmi:literal, $access:ident, $c:ty, $convert:expr;)*) => {$(
+        pub unsafe fn $name<M: Model>(
+            c: sys::fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: *mut $c,
+        ) -> sys::fmi2Status {
+            call::<M>(c, $fmi, allowed::GET, |_, s| {
+                // SAFETY: the host's arrays, as the module docs require.
+                unsafe { get_values::<M, $access, _>(s, vr, nvr, value, $convert) }
+            })
+        }
+    )*};
 }
 
-pub unsafe fn get_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetInteger", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, IntegerAccess, _>(s, vr, nvr, value, |x| x) }
-    })
-}
-
-pub unsafe fn get_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetBoolean", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, BooleanAccess, _>(s, vr, nvr, value, |b| b as sys::fmi2Boolean) }
-    })
+getters! {
+    get_real: "fmi2GetReal", RealAccess, f64, |x| x;
+    get_integer: "fmi2GetInteger", IntegerAccess, i32, |x| x;
+    get_boolean: "fmi2GetBoolean", BooleanAccess, i32, |b| b as sys::fmi2Boolean;
 }
 
 /// There are no String variables: any value reference is unknown.

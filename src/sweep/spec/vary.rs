@@ -27,13 +27,24 @@ impl Fields {
             .and_then(|x| self.finite(f, x))
     }
 
-    fn unused(&self, names: &[(&str, bool)]) -> Result<(), FieldError> {
-        for (n, present) in names {
-            if *present {
-                return Err(self.err(n, "does not apply here".into()));
-            }
+    /// None of the fields `names` is given in `v` (the first one that is, is the error).
+    fn unused(&self, v: &RawVary, names: &[&str]) -> Result<(), FieldError> {
+        match names.iter().find(|n| given(v, n)) {
+            Some(n) => Err(self.err(n, "does not apply here".into())),
+            None => Ok(()),
         }
-        Ok(())
+    }
+}
+
+/// Whether the optional number field `name` of the entry is given.
+fn given(v: &RawVary, name: &str) -> bool {
+    match name {
+        "points" => v.points.is_some(),
+        "low" => v.low.is_some(),
+        "high" => v.high.is_some(),
+        "mean" => v.mean.is_some(),
+        "std" => v.std.is_some(),
+        other => unreachable!("vary has no optional number field {other}"),
     }
 }
 
@@ -93,13 +104,7 @@ pub(super) fn parse_vary(i: usize, v: RawVary) -> Result<Vary, FieldError> {
 
 /// `values = [...]`.
 fn listed(f: &Fields, v: &RawVary, list: &[f64]) -> Result<Values, FieldError> {
-    f.unused(&[
-        ("points", v.points.is_some()),
-        ("low", v.low.is_some()),
-        ("high", v.high.is_some()),
-        ("mean", v.mean.is_some()),
-        ("std", v.std.is_some()),
-    ])?;
+    f.unused(v, &["points", "low", "high", "mean", "std"])?;
     if list.is_empty() {
         return Err(f.err("values", "is empty".into()));
     }
@@ -111,12 +116,7 @@ fn listed(f: &Fields, v: &RawVary, list: &[f64]) -> Result<Values, FieldError> {
 
 /// `range = [low, high]` with `points`.
 fn range(f: &Fields, v: &RawVary, r: &[f64]) -> Result<Values, FieldError> {
-    f.unused(&[
-        ("low", v.low.is_some()),
-        ("high", v.high.is_some()),
-        ("mean", v.mean.is_some()),
-        ("std", v.std.is_some()),
-    ])?;
+    f.unused(v, &["low", "high", "mean", "std"])?;
     let [lo, hi] = r[..] else {
         return Err(f.err(
             "range",
@@ -163,10 +163,10 @@ fn range(f: &Fields, v: &RawVary, r: &[f64]) -> Result<Values, FieldError> {
 /// `distribution = "uniform" | "log-uniform" | "normal"` with its parameters.
 fn distribution(f: &Fields, v: &RawVary) -> Result<Values, FieldError> {
     let dist = v.distribution.as_deref().unwrap_or_default();
-    f.unused(&[("points", v.points.is_some())])?;
+    f.unused(v, &["points"])?;
     match dist {
         "uniform" | "log-uniform" => {
-            f.unused(&[("mean", v.mean.is_some()), ("std", v.std.is_some())])?;
+            f.unused(v, &["mean", "std"])?;
             let low = f.need("low", v.low, dist)?;
             let high = f.need("high", v.high, dist)?;
             if low >= high {
@@ -184,7 +184,7 @@ fn distribution(f: &Fields, v: &RawVary) -> Result<Values, FieldError> {
             }
         }
         "normal" => {
-            f.unused(&[("low", v.low.is_some()), ("high", v.high.is_some())])?;
+            f.unused(v, &["low", "high"])?;
             let mean = f.need("mean", v.mean, dist)?;
             let std = f.need("std", v.std, dist)?;
             if std <= 0.0 {

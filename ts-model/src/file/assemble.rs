@@ -1,7 +1,9 @@
 //! RawModel -> TsModel: sizes, names and expressions, each error naming its field.
 //! Matrix sizes follow from the name lists: n_x = states, n_u = inputs, n_y = outputs.
 
-use super::convert::{bad, check_name, expr, finite, matrix, sized_matrix, vector, Bad};
+use super::convert::{
+    bad, check_name, expr, finite, known_keys, matrix, sized_matrix, vector, Bad,
+};
 use super::raw::{RawDesign, RawModel, RawPlant, RawPublished, RawRegion};
 use crate::expr::Expr;
 use crate::model::{
@@ -333,12 +335,8 @@ fn design(d: &RawDesign, n: &Sizes) -> Result<DesignChoices, Bad> {
     let dominant = match &d.dominant {
         Value::String(s) if s == "mean" => Dominant::MeanOfRules,
         Value::Table(t) => {
-            if let Some(k) = t.keys().find(|k| *k != "A" && *k != "B") {
-                return bad(
-                    format!("design.dominant.{k}"),
-                    "unknown field, expected A or B",
-                );
-            }
+            let expected = "unknown field, expected A or B";
+            known_keys(t, &["A", "B"], "design.dominant", expected)?;
             let get = |k: &str| match t.get(k) {
                 Some(v) => Ok(v),
                 None => bad(

@@ -18,6 +18,20 @@ pub(super) fn bad<T>(field: impl Into<String>, message: impl Into<String>) -> Re
     })
 }
 
+/// The keys of the inline table `field` are among `known`; else the first other key, with
+/// `message` (which lists the known ones).
+pub(super) fn known_keys(
+    t: &toml::Table,
+    known: &[&str],
+    field: &str,
+    message: &str,
+) -> Result<(), Bad> {
+    match t.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => bad(format!("{field}.{k}"), message),
+        None => Ok(()),
+    }
+}
+
 fn type_name(v: &Value) -> &'static str {
     match v {
         Value::String(_) => "a string",

@@ -1,7 +1,7 @@
 //! The optional `[units]` table: `name = "unit"` or `name = { unit = "...", display = "..." }`
 //! for states, inputs, outputs and plant parameters.
 
-use super::convert::{bad, Bad};
+use super::convert::{bad, known_keys, Bad};
 use crate::units::{Units, VariableUnit};
 use model_description::units::{display_units_of, known_display_unit};
 use toml::Value;
@@ -27,12 +27,8 @@ pub(super) fn units(table: Option<&toml::Table>, allowed: &[&str]) -> Result<Uni
             match v {
                 Value::String(u) => (u.clone(), None),
                 Value::Table(t) => {
-                    if let Some(k) = t.keys().find(|k| *k != "unit" && *k != "display") {
-                        return bad(
-                            format!("{field}.{k}"),
-                            "unknown key: expected unit and display",
-                        );
-                    }
+                    let expected = "unknown key: expected unit and display";
+                    known_keys(t, &["unit", "display"], &field, expected)?;
                     let text = |key: &str| match t.get(key) {
                         None => Ok(None),
                         Some(Value::String(s)) => Ok(Some(s.clone())),

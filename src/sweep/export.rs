@@ -31,9 +31,15 @@ pub struct Prepared {
 
 impl Prepared {
     /// The plant and every controller, each opened by `open(role, path)`.
-    pub fn open_fmus<F>(&self, open: impl Fn(&'static str, &Path) -> Result<F>) -> Result<(F, Vec<F>)> {
+    pub fn open_fmus<F>(
+        &self,
+        open: impl Fn(&'static str, &Path) -> Result<F>,
+    ) -> Result<(F, Vec<F>)> {
         let plant = open("plant", &self.plant)?;
-        let controllers = self.controllers.iter().map(|(_, path)| open("controller", path));
+        let controllers = self
+            .controllers
+            .iter()
+            .map(|(_, path)| open("controller", path));
         Ok((plant, controllers.collect::<Result<_>>()?))
     }
 

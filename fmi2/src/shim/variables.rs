@@ -116,28 +116,26 @@ unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResu
     )))
 }
 
-pub unsafe fn get_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut sys::fmi2String,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetString", allowed::GET, |_, _| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { no_strings(vr, nvr, value) }
-    })
+/// fmi2GetString and fmi2SetString: [`no_strings`].
+macro_rules! string_access {
+    ($($name:ident: $fmi:literal, $mask:ident, $value:ty;)*) => {$(
+        pub unsafe fn $name<M: Model>(
+            c: sys::fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: $value,
+        ) -> sys::fmi2Status {
+            call::<M>(c, $fmi, allowed::$mask, |_, _| {
+                // SAFETY: the host's arrays, as the module docs require.
+                unsafe { no_strings(vr, nvr, value) }
+            })
+        }
+    )*};
 }
 
-pub unsafe fn set_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const sys::fmi2String,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetString", allowed::SET, |_, _| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { no_strings(vr, nvr, value) }
-    })
+string_access! {
+    get_string: "fmi2GetString", GET, *mut sys::fmi2String;
+    set_string: "fmi2SetString", SET, *const sys::fmi2String;
 }
 
 /// Checks every (vr, value) pair, then writes them all (all or nothing).
@@ -190,76 +188,51 @@ unsafe fn set_values<M: Model, A: Access, T: Copy + std::fmt::Display>(
     Ok(Status::Ok)
 }
 
-pub unsafe fn set_real<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const f64,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetReal", allowed::SET, |_, s| {
-        let check = |s: &InstanceState<M>, slot: usize, x: f64| {
-            let (lo, hi) = s.real_range[slot];
-            // No model here has a use for NaN or infinity; refusing them at the door keeps
-            // them out of every integrator.
-            if !x.is_finite() {
-                Err(format!("{x} is not a finite number"))
-            } else if x < lo || x > hi {
-                Err(format!("outside [min, max] = [{lo}, {hi}]"))
-            } else {
-                Ok(())
-            }
-        };
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, RealAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
-                v.arrays_mut().0[slot] = x
+/// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean: [`set_values`] with the base type's access,
+/// its check of one value and its write.
+macro_rules! setters {
+    ($($name:ident: $fmi:literal, $access:ident, $c:ty, $check:expr, $write:expr;)*) => {$(
+        pub unsafe fn $name<M: Model>(
+            c: sys::fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: *const $c,
+        ) -> sys::fmi2Status {
+            call::<M>(c, $fmi, allowed::SET, |_, s| {
+                // SAFETY: the host's arrays, as the module docs require.
+                unsafe { set_values::<M, $access, _>(s, vr, nvr, value, $check, $write) }
             })
         }
-    })
+    )*};
 }
 
-pub unsafe fn set_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetInteger", allowed::SET, |_, s| {
-        let check = |s: &InstanceState<M>, slot: usize, x: i32| {
-            let (lo, hi) = s.integer_range[slot];
-            if x < lo || x > hi {
-                Err(format!("outside [min, max] = [{lo}, {hi}]"))
-            } else {
-                Ok(())
-            }
-        };
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, IntegerAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
-                v.arrays_mut().1[slot] = x
-            })
-        }
-    })
+setters! {
+    set_real: "fmi2SetReal", RealAccess, f64, check_real, |v, slot, x| v.arrays_mut().0[slot] = x;
+    set_integer: "fmi2SetInteger", IntegerAccess, i32, check_integer,
+        |v, slot, x| v.arrays_mut().1[slot] = x;
+    // Any non-zero fmi2Boolean is true, as in C.
+    set_boolean: "fmi2SetBoolean", BooleanAccess, i32, |_, _, _| Ok(()),
+        |v, slot, x| v.arrays_mut().2[slot] = x != 0;
 }
 
-pub unsafe fn set_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetBoolean", allowed::SET, |_, s| {
-        // Any non-zero fmi2Boolean is true, as in C.
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, BooleanAccess, _>(
-                s,
-                vr,
-                nvr,
-                value,
-                |_, _, _| Ok(()),
-                |v, slot, x| v.arrays_mut().2[slot] = x != 0,
-            )
-        }
-    })
+/// A Real to set: finite (no model here has a use for NaN or infinity; refusing them at the
+/// door keeps them out of every integrator) and within [min, max].
+fn check_real<M>(s: &InstanceState<M>, slot: usize, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("{x} is not a finite number"));
+    }
+    within(x, s.real_range[slot])
+}
+
+/// An Integer to set: within [min, max].
+fn check_integer<M>(s: &InstanceState<M>, slot: usize, x: i32) -> Result<(), String> {
+    within(x, s.integer_range[slot])
+}
+
+fn within<T: PartialOrd + std::fmt::Display>(x: T, (lo, hi): (T, T)) -> Result<(), String> {
+    if x < lo || x > hi {
+        Err(format!("outside [min, max] = [{lo}, {hi}]"))
+    } else {
+        Ok(())
+    }
 }

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 use ts_model::design_file::{digest, ControllerGains, DesignFile, FORMAT};
-use ts_model::runtime::closed_loop::published_gains;
 use ts_model::regular_file::{read_resource, read_resource_text, ReadError};
+use ts_model::runtime::closed_loop::published_gains;
 use ts_model::runtime::{ObserverController, ParamError};
 use ts_model::TsModel;
 

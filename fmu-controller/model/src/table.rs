@@ -209,7 +209,9 @@ fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             init.extend((0..nx).map(|i| k_name(r, k, i)));
         }
         v.push(
-            model.units.real(vector_name("u", k + 1), l.u + k as u32, &us[k])
+            model
+                .units
+                .real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .output()
                 .depends_on(&premise_y.iter().map(|&j| vy(j)).collect::<Vec<_>>())
                 .initially_depends_on(&init)
@@ -230,21 +232,22 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for i in 0..nx {
         v.push(
-            model.units.real(vector_name("x_hat", i + 1),
-                l.x_hat + i as u32,
-                &xs[i],
-            )
-            .output()
-            .depends_on::<&str>(&[])
-            .initially_depends_on(&[vx0(i)])
-            .describe(format!("observer (31) estimate of state {}", xs[i])),
+            model
+                .units
+                .real(vector_name("x_hat", i + 1), l.x_hat + i as u32, &xs[i])
+                .output()
+                .depends_on::<&str>(&[])
+                .initially_depends_on(&[vx0(i)])
+                .describe(format!("observer (31) estimate of state {}", xs[i])),
         );
     }
     for j in 0..ny {
         let mut init = vec![vy(j)];
         init.extend(all_x0.iter().cloned());
         v.push(
-            model.units.real(vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
+            model
+                .units
+                .real(vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
                 .output()
                 .depends_on(&[vy(j)])
                 .initially_depends_on(&init)
@@ -368,7 +371,9 @@ fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let xs = &model.state_names;
     for i in 0..nx {
         v.push(
-            model.units.real(vx0(i), l.x_hat0 + i as u32, &xs[i])
+            model
+                .units
+                .real(vx0(i), l.x_hat0 + i as u32, &xs[i])
                 .parameter()
                 .start(0.0)
                 .describe(format!("initial observer estimate of state {}", xs[i])),

@@ -138,7 +138,9 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
-            model.units.real(vector_name("u", k + 1), l.u + k as u32, &us[k])
+            model
+                .units
+                .real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .input()
                 .start(0.0)
                 .describe(format!("plant input {} (held over each step)", us[k])),
@@ -150,7 +152,9 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             .map(|i| x0_names[i].clone())
             .collect();
         v.push(
-            model.units.real(vector_name("y", j + 1), l.y + j as u32, &ys[j])
+            model
+                .units
+                .real(vector_name("y", j + 1), l.y + j as u32, &ys[j])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&row)
@@ -166,7 +170,9 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for i in 0..l.nx {
         v.push(
-            model.units.real(vector_name("x", i + 1), l.x + i as u32, &xs[i])
+            model
+                .units
+                .real(vector_name("x", i + 1), l.x + i as u32, &xs[i])
                 .output()
                 .depends_on::<&str>(&[])
                 .initially_depends_on(&[x0_names[i].clone()])
@@ -175,7 +181,9 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     }
     for i in 0..l.nx {
         v.push(
-            model.units.real(x0_names[i].clone(), l.x0 + i as u32, &xs[i])
+            model
+                .units
+                .real(x0_names[i].clone(), l.x0 + i as u32, &xs[i])
                 .parameter()
                 .start(p.x0[i])
                 .describe(format!("initial value of state {}", xs[i])),
@@ -204,7 +212,9 @@ fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVari
             format!("used in {}", used.join("; "))
         };
         v.push(
-            model.units.real(name.clone(), l.params + n as u32, name)
+            model
+                .units
+                .real(name.clone(), l.params + n as u32, name)
                 .tunable_parameter()
                 .start(*value)
                 .describe(format!(

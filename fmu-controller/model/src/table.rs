@@ -190,6 +190,7 @@ fn measured_outputs(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
 /// Outputs u[k] (34), with direct feedthrough from the y that reach the premise.
 #[allow(clippy::needless_range_loop)]
 fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     let (nx, ny, nu, s) = (l.nx, l.ny, l.nu, l.s);
     let (ys, us) = (&model.output_names, &model.input_names);
     // y enters u only through the premise z = premise(y) (34).
@@ -209,8 +210,7 @@ fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             init.extend((0..nx).map(|i| k_name(r, k, i)));
         }
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .output()
                 .depends_on(&premise_y.iter().map(|&j| vy(j)).collect::<Vec<_>>())
@@ -227,13 +227,13 @@ fn controls(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
 /// Outputs x_hat[i] and e_y[j].
 #[allow(clippy::needless_range_loop)]
 fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     let (nx, ny) = (l.nx, l.ny);
     let (xs, ys) = (&model.state_names, &model.output_names);
     let all_x0: Vec<String> = (0..nx).map(vx0).collect();
     for i in 0..nx {
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("x_hat", i + 1), l.x_hat + i as u32, &xs[i])
                 .output()
                 .depends_on::<&str>(&[])
@@ -245,8 +245,7 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
         let mut init = vec![vy(j)];
         init.extend(all_x0.iter().cloned());
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("e_y", j + 1), l.e_y + j as u32, &ys[j])
                 .output()
                 .depends_on(&[vy(j)])
@@ -367,12 +366,12 @@ fn injection_gain(
 /// x_hat0, dt, eps (fixed) and the tunable injection discretisation.
 #[allow(clippy::needless_range_loop)]
 fn solver_settings(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     let nx = l.nx;
     let xs = &model.state_names;
     for i in 0..nx {
         v.push(
-            model
-                .units
+            units
                 .real(vx0(i), l.x_hat0 + i as u32, &xs[i])
                 .parameter()
                 .start(0.0)

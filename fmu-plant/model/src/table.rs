@@ -134,12 +134,12 @@ fn check_plant(model: &TsModel) -> Result<&PlantSpec, DataError> {
 /// Input u[k] and outputs y[j] (no direct feedthrough).
 #[allow(clippy::needless_range_loop)] // indices name variables and value references alike
 fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     let (ys, us) = (&model.output_names, &model.input_names);
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("u", k + 1), l.u + k as u32, &us[k])
                 .input()
                 .start(0.0)
@@ -152,8 +152,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
             .map(|i| x0_names[i].clone())
             .collect();
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("y", j + 1), l.y + j as u32, &ys[j])
                 .output()
                 .depends_on::<&str>(&[])
@@ -166,12 +165,12 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
 /// Outputs x[i] and their fixed start values x0[i].
 #[allow(clippy::needless_range_loop)]
 fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     let xs = &model.state_names;
     let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for i in 0..l.nx {
         v.push(
-            model
-                .units
+            units
                 .real(vector_name("x", i + 1), l.x + i as u32, &xs[i])
                 .output()
                 .depends_on::<&str>(&[])
@@ -181,8 +180,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
     }
     for i in 0..l.nx {
         v.push(
-            model
-                .units
+            units
                 .real(x0_names[i].clone(), l.x0 + i as u32, &xs[i])
                 .parameter()
                 .start(p.x0[i])
@@ -193,6 +191,7 @@ fn states(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable
 
 /// The plant's named parameters (tunable), each with the expressions that use it.
 fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVariable>) {
+    let units = &model.units;
     for (n, (name, value)) in p.parameters.iter().enumerate() {
         let used: Vec<String> =
             p.f.iter()
@@ -212,8 +211,7 @@ fn parameters(model: &TsModel, p: &PlantSpec, l: &Layout, v: &mut Vec<ScalarVari
             format!("used in {}", used.join("; "))
         };
         v.push(
-            model
-                .units
+            units
                 .real(name.clone(), l.params + n as u32, name)
                 .tunable_parameter()
                 .start(*value)

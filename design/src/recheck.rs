@@ -26,35 +26,37 @@ pub struct Check {
 /// `m <= -delta I`.
 pub fn nsd(name: impl Into<String>, m: &DMatrix<f64>, delta: f64) -> Check {
     let (_, hi) = sym_eig_range(m);
-    Check {
-        name: name.into(),
-        requirement: format!("<= -{delta:e} I"),
-        value: hi,
-        margin: -hi,
-        passed: hi <= -0.5 * delta,
-    }
+    let requirement = format!("<= -{delta:e} I");
+    Check::judged(name, requirement, hi, -hi, hi <= -0.5 * delta)
 }
 
 /// `m >= delta I`.
 pub fn psd(name: impl Into<String>, m: &DMatrix<f64>, delta: f64) -> Check {
     let (lo, _) = sym_eig_range(m);
-    Check {
-        name: name.into(),
-        requirement: format!(">= {delta:e} I"),
-        value: lo,
-        margin: lo,
-        passed: lo >= 0.5 * delta,
-    }
+    Check::judged(name, format!(">= {delta:e} I"), lo, lo, lo >= 0.5 * delta)
 }
 
 /// `lhs > rhs` for scalars.
 pub fn greater(name: impl Into<String>, what: &str, lhs: f64, rhs: f64) -> Check {
-    Check {
-        name: name.into(),
-        requirement: format!("{what} > {rhs:.6}"),
-        value: lhs,
-        margin: lhs - rhs,
-        passed: lhs > rhs,
+    let requirement = format!("{what} > {rhs:.6}");
+    Check::judged(name, requirement, lhs, lhs - rhs, lhs > rhs)
+}
+
+impl Check {
+    fn judged(
+        name: impl Into<String>,
+        requirement: String,
+        value: f64,
+        margin: f64,
+        passed: bool,
+    ) -> Check {
+        Check {
+            name: name.into(),
+            requirement,
+            value,
+            margin,
+            passed,
+        }
     }
 }
 

@@ -78,32 +78,13 @@ unsafe fn get_values<M: Model, A: Access, U>(
     Ok(Status::Ok)
 }
 
-/// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean: [`get_values`] with the base type's access and
-/// its conversion to the C type.
-macro_rules! getters {
-    ($($name:ident: $fmi:literal, $access:ident, $c:ty, $convert:expr;)*) => {$(
-        pub unsafe fn $name<M: Model>(
-            c: sys::fmi2Component,
-            vr: *const u32,
-            nvr: usize,
-            value: *mut $c,
-        ) -> sys::fmi2Status {
-            call::<M>(c, $fmi, allowed::GET, |_, s| {
-                // SAFETY: the host's arrays, as the module docs require.
-                unsafe { get_values::<M, $access, _>(s, vr, nvr, value, $convert) }
-            })
-        }
-    )*};
-}
-
-getters! {
-    get_real: "fmi2GetReal", RealAccess, f64, |x| x;
-    get_integer: "fmi2GetInteger", IntegerAccess, i32, |x| x;
-    get_boolean: "fmi2GetBoolean", BooleanAccess, i32, |b| b as sys::fmi2Boolean;
-}
-
 /// There are no String variables: any value reference is unknown.
-unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResult {
+unsafe fn no_strings<M, T>(
+    _: &mut InstanceState<M>,
+    vr: *const u32,
+    nvr: usize,
+    value: *const T,
+) -> CallResult {
     if nvr == 0 {
         return Ok(Status::Ok);
     }
@@ -114,28 +95,6 @@ unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResu
     Err(bad(format!(
         "no String variable has value reference {first} (this FMU has no Strings)"
     )))
-}
-
-/// fmi2GetString and fmi2SetString: [`no_strings`].
-macro_rules! string_access {
-    ($($name:ident: $fmi:literal, $mask:ident, $value:ty;)*) => {$(
-        pub unsafe fn $name<M: Model>(
-            c: sys::fmi2Component,
-            vr: *const u32,
-            nvr: usize,
-            value: $value,
-        ) -> sys::fmi2Status {
-            call::<M>(c, $fmi, allowed::$mask, |_, _| {
-                // SAFETY: the host's arrays, as the module docs require.
-                unsafe { no_strings(vr, nvr, value) }
-            })
-        }
-    )*};
-}
-
-string_access! {
-    get_string: "fmi2GetString", GET, *mut sys::fmi2String;
-    set_string: "fmi2SetString", SET, *const sys::fmi2String;
 }
 
 /// Checks every (vr, value) pair, then writes them all (all or nothing).
@@ -188,33 +147,41 @@ unsafe fn set_values<M: Model, A: Access, T: Copy + std::fmt::Display>(
     Ok(Status::Ok)
 }
 
-/// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean: [`set_values`] with the base type's access,
-/// its check of one value and its write.
-macro_rules! setters {
-    ($($name:ident: $fmi:literal, $access:ident, $c:ty, $check:expr, $write:expr;)*) => {$(
+/// The FMI functions of this file, one row each: name, its C name, the states it may be called
+/// in, the C type of `value[]`, and the body ([`get_values`], [`set_values`] with the base
+/// type's access, conversion, check and write, or [`no_strings`]).
+macro_rules! value_functions {
+    ($($name:ident: $fmi:literal, $mask:ident, $value:ty => $body:expr $(, $extra:expr)*;)*) => {$(
         pub unsafe fn $name<M: Model>(
             c: sys::fmi2Component,
             vr: *const u32,
             nvr: usize,
-            value: *const $c,
+            value: $value,
         ) -> sys::fmi2Status {
-            call::<M>(c, $fmi, allowed::SET, |_, s| {
+            call::<M>(c, $fmi, allowed::$mask, |_, s| {
                 // SAFETY: the host's arrays, as the module docs require.
-                unsafe { set_values::<M, $access, _>(s, vr, nvr, value, $check, $write) }
+                unsafe { $body(s, vr, nvr, value $(, $extra)*) }
             })
         }
     )*};
 }
 
-setters! {
-    set_real: "fmi2SetReal", RealAccess, f64, check_real, |v, slot, x| v.arrays_mut().0[slot] = x;
-    set_integer: "fmi2SetInteger", IntegerAccess, i32, check_integer,
-        |v, slot, x| v.arrays_mut().1[slot] = x;
+value_functions! {
+    get_real: "fmi2GetReal", GET, *mut f64 => get_values::<M, RealAccess, _>, |x| x;
+    get_integer: "fmi2GetInteger", GET, *mut i32 => get_values::<M, IntegerAccess, _>, |x| x;
+    get_boolean: "fmi2GetBoolean", GET, *mut sys::fmi2Boolean =>
+        get_values::<M, BooleanAccess, _>, |b| b as sys::fmi2Boolean;
+    get_string: "fmi2GetString", GET, *mut sys::fmi2String => no_strings;
+    set_real: "fmi2SetReal", SET, *const f64 => set_values::<M, RealAccess, _>, check_real,
+        |v, slot, x| v.arrays_mut().0[slot] = x;
+    set_integer: "fmi2SetInteger", SET, *const i32 => set_values::<M, IntegerAccess, _>,
+        check_integer, |v, slot, x| v.arrays_mut().1[slot] = x;
     // Any non-zero fmi2Boolean is true, as in C.
-    set_boolean: "fmi2SetBoolean", BooleanAccess, i32, |_, _, _| Ok(()),
+    set_boolean: "fmi2SetBoolean", SET, *const sys::fmi2Boolean =>
+        set_values::<M, BooleanAccess, _>, |_, _, _| Ok(()),
         |v, slot, x| v.arrays_mut().2[slot] = x != 0;
+    set_string: "fmi2SetString", SET, *const sys::fmi2String => no_strings;
 }
-
 /// A Real to set: finite (no model here has a use for NaN or infinity; refusing them at the
 /// door keeps them out of every integrator) and within [min, max].
 fn check_real<M>(s: &InstanceState<M>, slot: usize, x: f64) -> Result<(), String> {

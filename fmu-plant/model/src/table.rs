@@ -136,7 +136,6 @@ fn check_plant(model: &TsModel) -> Result<&PlantSpec, DataError> {
 fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     let units = &model.units;
     let (ys, us) = (&model.output_names, &model.input_names);
-    let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for k in 0..l.nu {
         v.push(
             units
@@ -146,6 +145,7 @@ fn ports(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
                 .describe(format!("plant input {} (held over each step)", us[k])),
         );
     }
+    let x0_names: Vec<String> = (0..l.nx).map(x0_name).collect();
     for j in 0..l.ny {
         let row: Vec<String> = (0..l.nx)
             .filter(|&i| model.c[(j, i)] != 0.0)

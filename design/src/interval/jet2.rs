@@ -23,12 +23,18 @@ impl<const N: usize> Jet2<N> {
 
     /// Times an interval constant.
     fn times(&self, c: &Interval) -> Self {
+        self.map(|x| x.mul(c))
+    }
+
+    /// `f` of the value, of each gradient entry and of each kept Hessian entry: a linear map.
+    #[inline]
+    fn map(&self, f: impl Fn(&Interval) -> Interval) -> Self {
         let mut r = *self;
-        r.v = self.v.mul(c);
+        r.v = f(&self.v);
         for i in 0..N {
-            r.g[i] = self.g[i].mul(c);
+            r.g[i] = f(&self.g[i]);
             for j in i..N {
-                r.h[i][j] = self.h[i][j].mul(c);
+                r.h[i][j] = f(&self.h[i][j]);
             }
         }
         r
@@ -108,6 +114,16 @@ impl<const N: usize> Jet2<N> {
         let d1 = r.sqr().neg();
         let d2 = r.sqr().mul(&r).scale(2.0);
         self.chain(r, d1, d2)
+    }
+
+    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
+    /// point, else one that may jump wherever `self` varies.
+    fn piecewise_constant(&self, v: Interval) -> Self {
+        if v.is_point() {
+            Jet2::from_interval(v)
+        } else {
+            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
+        }
     }
 }
 
@@ -312,28 +328,13 @@ impl<const N: usize> ExprScalar for Jet2<N> {
         }
     }
     fn sign(&self) -> Self {
-        let v = self.v.sign();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.sign())
     }
     fn floor(&self) -> Self {
-        let v = self.v.floor();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.floor())
     }
     fn ceil(&self) -> Self {
-        let v = self.v.ceil();
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
+        self.piecewise_constant(self.v.ceil())
     }
 }
 
@@ -352,15 +353,7 @@ impl<const N: usize> IScalar for Jet2<N> {
         Jet2 { v, ..self }
     }
     fn scale(&self, c: f64) -> Self {
-        let mut r = *self;
-        r.v = self.v.scale(c);
-        for i in 0..N {
-            r.g[i] = self.g[i].scale(c);
-            for j in i..N {
-                r.h[i][j] = self.h[i][j].scale(c);
-            }
-        }
-        r
+        self.map(|x| x.scale(c))
     }
     fn clamp01(&self) -> Self {
         if self.v.is_nan() {

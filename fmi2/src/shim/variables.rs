@@ -19,50 +19,31 @@ trait Access {
     fn metas<M>(s: &InstanceState<M>) -> &[VarMeta];
 }
 
-struct RealAccess;
-struct IntegerAccess;
-struct BooleanAccess;
+/// One [`Access`] per base type: its value-reference lookup, value array and metadata.
+macro_rules! access {
+    ($($name:ident: $t:ty, $kind:literal, $slot:ident, $array:ident, $meta:ident;)*) => {$(
+        struct $name;
 
-impl Access for RealAccess {
-    type T = f64;
-    const KIND: &'static str = "Real";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.real_slot(vr)
-    }
-    fn array(v: &Values) -> &[f64] {
-        v.real_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.real_meta
-    }
+        impl Access for $name {
+            type T = $t;
+            const KIND: &'static str = $kind;
+            fn slot(v: &Values, vr: u32) -> Option<usize> {
+                v.$slot(vr)
+            }
+            fn array(v: &Values) -> &[$t] {
+                v.$array()
+            }
+            fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
+                &s.$meta
+            }
+        }
+    )*};
 }
 
-impl Access for IntegerAccess {
-    type T = i32;
-    const KIND: &'static str = "Integer";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.integer_slot(vr)
-    }
-    fn array(v: &Values) -> &[i32] {
-        v.integer_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.integer_meta
-    }
-}
-
-impl Access for BooleanAccess {
-    type T = bool;
-    const KIND: &'static str = "Boolean";
-    fn slot(v: &Values, vr: u32) -> Option<usize> {
-        v.boolean_slot(vr)
-    }
-    fn array(v: &Values) -> &[bool] {
-        v.boolean_values()
-    }
-    fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
-        &s.boolean_meta
-    }
+access! {
+    RealAccess: f64, "Real", real_slot, real_values, real_meta;
+    IntegerAccess: i32, "Integer", integer_slot, integer_values, integer_meta;
+    BooleanAccess: bool, "Boolean", boolean_slot, boolean_values, boolean_meta;
 }
 
 /// Copies the values of `vr[..nvr]` out, after checking every reference (all or nothing).
@@ -97,44 +78,13 @@ unsafe fn get_values<M: Model, A: Access, U>(
     Ok(Status::Ok)
 }
 
-pub unsafe fn get_real<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut f64,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetReal", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, RealAccess, _>(s, vr, nvr, value, |x| x) }
-    })
-}
-
-pub unsafe fn get_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetInteger", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, IntegerAccess, _>(s, vr, nvr, value, |x| x) }
-    })
-}
-
-pub unsafe fn get_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetBoolean", allowed::GET, |_, s| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { get_values::<M, BooleanAccess, _>(s, vr, nvr, value, |b| b as sys::fmi2Boolean) }
-    })
-}
-
 /// There are no String variables: any value reference is unknown.
-unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResult {
+unsafe fn no_strings<M, T>(
+    _: &mut InstanceState<M>,
+    vr: *const u32,
+    nvr: usize,
+    value: *const T,
+) -> CallResult {
     if nvr == 0 {
         return Ok(Status::Ok);
     }
@@ -145,30 +95,6 @@ unsafe fn no_strings<T>(vr: *const u32, nvr: usize, value: *const T) -> CallResu
     Err(bad(format!(
         "no String variable has value reference {first} (this FMU has no Strings)"
     )))
-}
-
-pub unsafe fn get_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut sys::fmi2String,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2GetString", allowed::GET, |_, _| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { no_strings(vr, nvr, value) }
-    })
-}
-
-pub unsafe fn set_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const sys::fmi2String,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetString", allowed::SET, |_, _| {
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe { no_strings(vr, nvr, value) }
-    })
 }
 
 /// Checks every (vr, value) pair, then writes them all (all or nothing).
@@ -221,76 +147,59 @@ unsafe fn set_values<M: Model, A: Access, T: Copy + std::fmt::Display>(
     Ok(Status::Ok)
 }
 
-pub unsafe fn set_real<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const f64,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetReal", allowed::SET, |_, s| {
-        let check = |s: &InstanceState<M>, slot: usize, x: f64| {
-            let (lo, hi) = s.real_range[slot];
-            // No model here has a use for NaN or infinity; refusing them at the door keeps
-            // them out of every integrator.
-            if !x.is_finite() {
-                Err(format!("{x} is not a finite number"))
-            } else if x < lo || x > hi {
-                Err(format!("outside [min, max] = [{lo}, {hi}]"))
-            } else {
-                Ok(())
-            }
-        };
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, RealAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
-                v.arrays_mut().0[slot] = x
+/// The FMI functions of this file, one row each: name, its C name, the states it may be called
+/// in, the C type of `value[]`, and the body ([`get_values`], [`set_values`] with the base
+/// type's access, conversion, check and write, or [`no_strings`]).
+macro_rules! value_functions {
+    ($($name:ident: $fmi:literal, $mask:ident, $value:ty => $body:expr $(, $extra:expr)*;)*) => {$(
+        pub unsafe fn $name<M: Model>(
+            c: sys::fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: $value,
+        ) -> sys::fmi2Status {
+            call::<M>(c, $fmi, allowed::$mask, |_, s| {
+                // SAFETY: the host's arrays, as the module docs require.
+                unsafe { $body(s, vr, nvr, value $(, $extra)*) }
             })
         }
-    })
+    )*};
 }
 
-pub unsafe fn set_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetInteger", allowed::SET, |_, s| {
-        let check = |s: &InstanceState<M>, slot: usize, x: i32| {
-            let (lo, hi) = s.integer_range[slot];
-            if x < lo || x > hi {
-                Err(format!("outside [min, max] = [{lo}, {hi}]"))
-            } else {
-                Ok(())
-            }
-        };
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, IntegerAccess, _>(s, vr, nvr, value, check, |v, slot, x| {
-                v.arrays_mut().1[slot] = x
-            })
-        }
-    })
+value_functions! {
+    get_real: "fmi2GetReal", GET, *mut f64 => get_values::<M, RealAccess, _>, |x| x;
+    get_integer: "fmi2GetInteger", GET, *mut i32 => get_values::<M, IntegerAccess, _>, |x| x;
+    get_boolean: "fmi2GetBoolean", GET, *mut sys::fmi2Boolean =>
+        get_values::<M, BooleanAccess, _>, |b| b as sys::fmi2Boolean;
+    get_string: "fmi2GetString", GET, *mut sys::fmi2String => no_strings;
+    set_real: "fmi2SetReal", SET, *const f64 => set_values::<M, RealAccess, _>, check_real,
+        |v, slot, x| v.arrays_mut().0[slot] = x;
+    set_integer: "fmi2SetInteger", SET, *const i32 => set_values::<M, IntegerAccess, _>,
+        check_integer, |v, slot, x| v.arrays_mut().1[slot] = x;
+    // Any non-zero fmi2Boolean is true, as in C.
+    set_boolean: "fmi2SetBoolean", SET, *const sys::fmi2Boolean =>
+        set_values::<M, BooleanAccess, _>, |_, _, _| Ok(()),
+        |v, slot, x| v.arrays_mut().2[slot] = x != 0;
+    set_string: "fmi2SetString", SET, *const sys::fmi2String => no_strings;
+}
+/// A Real to set: finite (no model here has a use for NaN or infinity; refusing them at the
+/// door keeps them out of every integrator) and within [min, max].
+fn check_real<M>(s: &InstanceState<M>, slot: usize, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("{x} is not a finite number"));
+    }
+    within(x, s.real_range[slot])
 }
 
-pub unsafe fn set_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const i32,
-) -> sys::fmi2Status {
-    call::<M>(c, "fmi2SetBoolean", allowed::SET, |_, s| {
-        // Any non-zero fmi2Boolean is true, as in C.
-        // SAFETY: the host's arrays, as the module docs require.
-        unsafe {
-            set_values::<M, BooleanAccess, _>(
-                s,
-                vr,
-                nvr,
-                value,
-                |_, _, _| Ok(()),
-                |v, slot, x| v.arrays_mut().2[slot] = x != 0,
-            )
-        }
-    })
+/// An Integer to set: within [min, max].
+fn check_integer<M>(s: &InstanceState<M>, slot: usize, x: i32) -> Result<(), String> {
+    within(x, s.integer_range[slot])
+}
+
+fn within<T: PartialOrd + std::fmt::Display>(x: T, (lo, hi): (T, T)) -> Result<(), String> {
+    if x < lo || x > hi {
+        Err(format!("outside [min, max] = [{lo}, {hi}]"))
+    } else {
+        Ok(())
+    }
 }

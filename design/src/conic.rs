@@ -33,9 +33,11 @@ impl SdpSize {
 const FAER_FROM_SIDE: usize = 30;
 
 /// clarabel's defaults (tolerances 1e-8, presolve, equilibration, chordal decomposition with
-/// clique-graph merging) except the iteration limit and the direct solver.
-fn settings(size: &SdpSize) -> DefaultSettings<f64> {
-    let big = size.psd.iter().copied().max().unwrap_or(0) >= FAER_FROM_SIDE;
+/// clique-graph merging) except the iteration limit and the direct solver (`faer`, else by the
+/// largest cone's side).
+fn settings(size: &SdpSize, faer: Option<bool>) -> DefaultSettings<f64> {
+    let largest = size.psd.iter().copied().max().unwrap_or(0);
+    let big = faer.unwrap_or(largest >= FAER_FROM_SIDE);
     DefaultSettings {
         verbose: false,
         max_iter: 500,
@@ -56,6 +58,7 @@ pub(crate) struct Conic {
     pub(crate) q: Vec<f64>,
     pub(crate) cones: Vec<SupportedConeT<f64>>,
     pub(crate) size: SdpSize,
+    pub(crate) faer: Option<bool>,
 }
 
 impl Conic {
@@ -112,7 +115,7 @@ impl Conic {
         crate::blas::single_thread();
         let a = CscMatrix::new_from_triplets(self.rows, n, self.ri, self.ci, self.vals);
         let p = CscMatrix::zeros((n, n));
-        let settings = settings(&self.size);
+        let settings = settings(&self.size, self.faer);
         let failed = |why: String, size: SdpSize| SdpSolution {
             status: SdpStatus::Failed,
             solver_status: why,

@@ -12,6 +12,10 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use ts_model::model::Objective;
 
+mod form55;
+use form55::add_conditions_55;
+pub use form55::{reduced, REDUCED_FROM_ROWS};
+
 /// The (2,2) block of (53)-(58).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -75,6 +79,9 @@ pub struct ControllerResult {
     pub solve_time: f64,
     /// The SDP's sizes (variables, cones).
     pub size: SdpSize,
+    /// Rows the SDP has with every (55) instance in its full form (side 3 n_x): what the
+    /// size thresholds are stated in, whichever form was solved ([`reduced`]).
+    pub full_rows: usize,
     pub h: Option<DMatrix<f64>>,
     pub mu: Option<f64>,
     pub k: Vec<DMatrix<f64>>,
@@ -148,53 +155,6 @@ pub fn condition55(
     f_il(p, i, i, h, s, mu) * (2.0 / (ns as f64 - 1.0))
         + f_il(p, i, l, h, s, mu)
         + f_il(p, l, i, h, s, mu)
-}
-
-/// `F_il` as an affine expression in the builder.
-fn f_il_affine(
-    p: &ControllerProblem,
-    i: usize,
-    l: usize,
-    h: &Affine,
-    s: &[Affine],
-    mu: &Affine,
-) -> Affine {
-    let n = h.nrows();
-    let (a, b) = &p.rules[i];
-    let mu_i = mu.times_identity(n);
-    let gamma = h.lmul(a).sub(&s[l].lmul(b)).plus_t().add(&mu_i);
-    let x22 = match p.block22 {
-        Block22::Sound => h
-            .rmul(&p.w)
-            .plus_t()
-            .scale(-p.lambda)
-            .add(&Affine::scaled_identity(n, p.lambda)),
-        Block22::Corrected => h
-            .rmul(&p.t.transpose())
-            .plus_t()
-            .scale(-p.lambda)
-            .add(&Affine::scaled_identity(n, p.lambda)),
-        Block22::Printed => {
-            let m = h
-                .rmul(&p.t.transpose())
-                .scale(-p.lambda)
-                .add(&h.lmul(&p.t).scale(p.lambda))
-                .add(&Affine::scaled_identity(n, p.lambda));
-            // Only the symmetric part enters x' M x.
-            m.plus_t().scale(0.5)
-        }
-        Block22::Gram => h
-            .scale(-2.0 * p.lambda)
-            .add(&Affine::constant(gram_inv(&p.t) * p.lambda)),
-    };
-    let bs = s[l].lmul(b);
-    let hk = h.scale(p.k8);
-    let z = Affine::zeros(n, n);
-    Affine::blocks(&[
-        vec![gamma, bs.clone(), hk.clone()],
-        vec![bs.t(), x22, z.clone()],
-        vec![hk.t(), z, mu_i.scale(-1.0)],
-    ])
 }
 
 fn pairs(ns: usize) -> Vec<(usize, usize)> {
@@ -287,40 +247,6 @@ pub fn build(p: &ControllerProblem, mode: &Mode) -> Built {
     }
 }
 
-/// Every (55) instance `<= -delta I` (or `<= -d I` with the margin variable d), H > 0, mu > 0.
-fn add_conditions_55(
-    p: &ControllerProblem,
-    sdp: &mut Sdp,
-    h: &Affine,
-    mu: &Affine,
-    s: &[Affine],
-    margin: Option<&Affine>,
-) {
-    let n = h.nrows();
-    let ns = p.rules.len();
-    let big = 3 * n;
-    let rhs = match margin {
-        Some(d) => d.times_identity(big),
-        None => Affine::scaled_identity(big, p.delta),
-    };
-    for (i, l) in pairs(ns) {
-        let m = if ns == 1 {
-            f_il_affine(p, 0, 0, h, s, mu)
-        } else {
-            f_il_affine(p, i, i, h, s, mu)
-                .scale(2.0 / (ns as f64 - 1.0))
-                .add(&f_il_affine(p, i, l, h, s, mu))
-                .add(&f_il_affine(p, l, i, h, s, mu))
-        };
-        sdp.nsd(cond_name(ns, i, l), m.add(&rhs));
-    }
-    sdp.psd("H > 0", h.sub(&Affine::scaled_identity(n, p.delta)));
-    sdp.psd(
-        "mu > 0",
-        mu.sub(&Affine::constant(DMatrix::from_element(1, 1, p.delta))),
-    );
-}
-
 /// The objective of `mode` and its normalisation; returns the note that names it.
 fn add_objective(
     sdp: &mut Sdp,
@@ -408,6 +334,7 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
         iterations: sol.iterations,
         solve_time: sol.solve_time,
         size: sol.size.clone(),
+        full_rows: sol.size.rows() + form55::rows_saved(p.t.nrows(), p.rules.len()),
         h: None,
         mu: None,
         k: Vec::new(),

@@ -28,6 +28,8 @@ pub struct Sdp {
     nvars: usize,
     lmis: Vec<Lmi>,
     objective: BTreeMap<usize, f64>,
+    /// The direct solver: faer (true) or QDLDL; None: chosen by the largest cone's side.
+    faer: Option<bool>,
 }
 
 impl Sdp {
@@ -122,6 +124,12 @@ impl Sdp {
         self.objective = e.terms.iter().map(|(k, m)| (*k, m[(0, 0)])).collect();
     }
 
+    /// Solve with faer's supernodal LDL (true) or QDLDL (false) instead of choosing by the
+    /// largest cone's side (for a formulation whose cone sides do not tell the size).
+    pub fn use_faer(&mut self, faer: bool) {
+        self.faer = Some(faer);
+    }
+
     /// Names of the constraints, in insertion order.
     pub fn constraint_names(&self) -> Vec<&str> {
         self.lmis.iter().map(|l| l.name.as_str()).collect()
@@ -207,6 +215,7 @@ impl Sdp {
                 c.push_psd(&lmi.m);
             }
         }
+        c.faer = self.faer;
         c.q = vec![0.0; n];
         for (k, v) in &self.objective {
             c.q[*k] = *v;

@@ -394,7 +394,7 @@ fn margin_step(
     choice: MarginSolve,
 ) -> Option<ControllerResult> {
     exported.h.as_ref().filter(|_| exported.passed)?;
-    let rows = exported.size.rows();
+    let rows = exported.full_rows;
     let resolve = match choice {
         MarginSolve::Auto => rows <= MARGIN_RESOLVE_MAX_ROWS,
         MarginSolve::Always => true,

@@ -3,7 +3,7 @@
 //! refused with one line instead of the process aborting inside the solver.
 //!
 //! The largest SDP is the controller's (55)-(58): `s^2` PSD cones of side `3 n_x` (one for
-//! s = 1), the min-gain cones `[[H, S_l'], [S_l, t I]]` of side `n_x + n_u`, `H >= I`.
+//! s = 1; side `2 n_x` and one more in the reduced form, `controller::reduced`), the min-gain cones `[[H, S_l'], [S_l, t I]]` of side `n_x + n_u`, `H >= I`.
 //! clarabel's KKT matrix holds, for each PSD cone of side d, a dense block of `m^2` entries
 //! (`m = d(d+1)/2`, the cone's rows), and its LDL factor fills it; A has about `n_x` nonzeros
 //! per row of a (55) cone. The constants are fitted to the peak RSS measured by
@@ -59,13 +59,26 @@ pub fn estimate(nx: usize, nu: usize, s: usize) -> Estimate {
     let (n, nu_f, s_f) = (nx as f64, nu as f64, s as f64);
     let pairs = if s == 1 { 1 } else { s * s };
     let tri = |d: usize| (d * (d + 1) / 2) as f64;
-    let big = 3 * nx;
     let gain = nx + nu;
-    let psd = vec![(big, pairs), (nx, 2), (gain, s)];
-    let rows_f = pairs as f64 * tri(big) + 2.0 * tri(nx) + s_f * tri(gain) + 2.0;
-    let dense = pairs as f64 * tri(big).powi(2) + 2.0 * tri(nx).powi(2) + s_f * tri(gain).powi(2);
-    let nnz = pairs as f64 * tri(big) * (n + 2.0 * nu_f + 1.0) + s_f * tri(gain) * 2.0;
-    let vars = nx * (nx + 1) / 2 + s * nu * nx + 2;
+    // The reduced form (controller::reduced): side 2 n_x and one shared cone of side 2 n_x
+    // whose Z adds n_x (n_x + 1) / 2 variables and one nonzero per (1,1) entry.
+    let reduced = crate::controller::reduced(nx, s);
+    let (big, shared, z_vars) = if reduced {
+        (2 * nx, 1, nx * (nx + 1) / 2)
+    } else {
+        (3 * nx, 0, 0)
+    };
+    let cones55 = (pairs + shared) as f64;
+    let mut psd = vec![(big, pairs)];
+    if reduced {
+        psd.push((big, shared));
+    }
+    psd.extend([(nx, 2), (gain, s)]);
+    let rows_f = cones55 * tri(big) + 2.0 * tri(nx) + s_f * tri(gain) + 2.0;
+    let dense = cones55 * tri(big).powi(2) + 2.0 * tri(nx).powi(2) + s_f * tri(gain).powi(2);
+    let per_row = n + 2.0 * nu_f + 1.0 + if reduced { 1.0 } else { 0.0 };
+    let nnz = cones55 * tri(big) * per_row + s_f * tri(gain) * 2.0;
+    let vars = nx * (nx + 1) / 2 + s * nu * nx + 2 + z_vars;
     Estimate {
         vars,
         psd,
@@ -107,6 +120,15 @@ mod tests {
         assert_eq!(e.vars, 3 + 4 + 2);
         assert_eq!(e.rows, 4 * 21 + 2 * 3 + 2 * 6 + 2);
         assert!(e.bytes < 0.1e9, "{e}");
+    }
+
+    #[test]
+    fn sizes_in_the_reduced_form() {
+        // n_x = 2, s = 64: 4096 cones of side 4 and the shared one; Z adds 3 variables.
+        let e = estimate(2, 1, 64);
+        assert_eq!(e.psd, vec![(4, 4096), (4, 1), (2, 2), (3, 64)]);
+        assert_eq!(e.vars, 3 + 128 + 2 + 3);
+        assert_eq!(e.rows, 4097 * 10 + 2 * 3 + 64 * 6 + 2);
     }
 
     #[test]

@@ -33,10 +33,10 @@ fn tri(d: usize) -> usize {
     d * (d + 1) / 2
 }
 
-/// The reduced form up to this n_x: measured faster at n_x = 2 (s = 8..64), 8 and 12 (s = 2),
-/// slower at n_x = 16, where clarabel's chordal decomposition of the full form does better
-/// (BENCHMARKS.md, "Design at scale").
-pub const REDUCED_UP_TO_NX: usize = 12;
+/// The reduced form up to this n_x: measured faster at n_x = 2 (s = 8..64), 8, 12 and 14
+/// (s = 2), slower at n_x = 16, where clarabel's chordal decomposition of the full form does
+/// better (BENCHMARKS.md, "Design at scale").
+pub const REDUCED_UP_TO_NX: usize = 14;
 
 /// From this n_x on the controller SDP is solved with faer: the full form's cones have side
 /// >= 30 there (`conic::FAER_FROM_SIDE`); the reduced form keeps the same choice.
@@ -252,7 +252,7 @@ mod tests {
     fn the_examples_keep_the_full_form() {
         // paper n_x = 2, s = 2: 4 x 21 rows; three_state n_x = 3, s = 4? 16 x 45 = 720 rows.
         assert!(!reduced(2, 2) && !reduced(3, 4) && !reduced(2, 4) && !reduced(6, 2));
-        assert!(reduced(8, 2) && reduced(2, 8) && reduced(12, 2) && reduced(2, 64));
+        assert!(reduced(8, 2) && reduced(2, 8) && reduced(14, 2) && reduced(2, 64));
         assert!(!reduced(16, 2) && !reduced(20, 2));
         assert_eq!(rows_saved(2, 2), 0);
         // s = 64, n_x = 2: 4096 x (21 - 10) - 10.

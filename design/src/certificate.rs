@@ -306,14 +306,19 @@ fn validity(
     }
 }
 
+/// The half-width of the largest interval around 0 inside `[lo, hi]` (0 if 0 is outside).
+fn half_width([lo, hi]: &[f64; 2]) -> f64 {
+    if *lo <= 0.0 && *hi >= 0.0 {
+        lo.abs().min(hi.abs())
+    } else {
+        0.0
+    }
+}
+
 /// The half-width m_j of each state's range around 0 limits c to m_j^2 / H_jj.
 fn region_limits(model: &TsModel, r: &Region, h: &DMatrix<f64>, limits: &mut Vec<(f64, String)>) {
-    for (j, [lo, hi]) in r.x.iter().enumerate() {
-        let m = if *lo <= 0.0 && *hi >= 0.0 {
-            lo.abs().min(hi.abs())
-        } else {
-            0.0
-        };
+    for (j, range) in r.x.iter().enumerate() {
+        let m = half_width(range);
         limits.push((
             m * m / h[(j, j)],
             format!("region of {}", model.state_names[j]),
@@ -337,14 +342,10 @@ fn input_limits(
     };
     let m = &tr.t_inv * pv_inv * tr.t_inv.transpose();
     for kl in k {
-        for (j, [lo, hi]) in r.u.iter().enumerate() {
+        for (j, range) in r.u.iter().enumerate() {
             let row = kl.row(j).transpose();
             let q = (row.transpose() * h * &row)[(0, 0)] + (row.transpose() * &m * &row)[(0, 0)];
-            let ub = if *lo <= 0.0 && *hi >= 0.0 {
-                lo.abs().min(hi.abs())
-            } else {
-                0.0
-            };
+            let ub = half_width(range);
             if q > 0.0 {
                 limits.push((
                     ub * ub / q,

@@ -139,22 +139,22 @@ pub fn f_il(
     )
 }
 
-/// The (55) combination for (i, l), with nalgebra.
-pub fn condition55(
-    p: &ControllerProblem,
-    i: usize,
-    l: usize,
-    h: &DMatrix<f64>,
-    s: &[DMatrix<f64>],
-    mu: f64,
-) -> DMatrix<f64> {
-    let ns = p.rules.len();
+/// The (55) combination `2/(s-1) F_ii + F_il + F_li` for (i, l) (`F_11` alone when s = 1), of
+/// the `F_il` that `f` gives: one order of terms for the nalgebra re-check and the builder's LMIs.
+fn combine55<M>(
+    ns: usize,
+    (i, l): (usize, usize),
+    f: impl Fn(usize, usize) -> M,
+    scale: impl Fn(M, f64) -> M,
+    add: impl Fn(M, M) -> M,
+) -> M {
     if ns == 1 {
-        return f_il(p, 0, 0, h, s, mu);
+        return f(0, 0);
     }
-    f_il(p, i, i, h, s, mu) * (2.0 / (ns as f64 - 1.0))
-        + f_il(p, i, l, h, s, mu)
-        + f_il(p, l, i, h, s, mu)
+    add(
+        add(scale(f(i, i), 2.0 / (ns as f64 - 1.0)), f(i, l)),
+        f(l, i),
+    )
 }
 
 fn pairs(ns: usize) -> Vec<(usize, usize)> {
@@ -404,7 +404,13 @@ pub fn recheck_gains(
     for (i, l) in pairs(ns) {
         out.push(recheck::nsd(
             cond_name(ns, i, l),
-            &condition55(p, i, l, h, &s, mu),
+            &combine55(
+                ns,
+                (i, l),
+                |i, l| f_il(p, i, l, h, &s, mu),
+                |m, w| m * w,
+                |a, b| a + b,
+            ),
             p.delta,
         ));
     }

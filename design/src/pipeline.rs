@@ -432,10 +432,16 @@ fn sampling_limits(
         return None;
     }
     let dt = ts_model::runtime::observer::DEFAULT_DT;
-    let hm = |c| sampled::h_max_coupled(model, tr, &g.g1, &ctrl.k, dt, c);
+    let sampled_loop = sampled::SampledLoop {
+        model,
+        tr,
+        g1: &g.g1,
+        k: &ctrl.k,
+        dt,
+    };
     Some((
-        hm(sampled::Coupling::GaussSeidel),
-        hm(sampled::Coupling::Jacobi),
+        sampled_loop.h_max(sampled::Coupling::GaussSeidel),
+        sampled_loop.h_max(sampled::Coupling::Jacobi),
     ))
 }
 

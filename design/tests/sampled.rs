@@ -3,9 +3,7 @@
 //! compared with simulations of the nonlinear loop.
 
 use nalgebra::{DMatrix, DVector};
-use ts_design::sampled::{
-    self, h_max, h_max_coupled, one_step_map, radius, spectral_radius, Coupling,
-};
+use ts_design::sampled::{self, radius, Coupling, SampledLoop};
 use ts_design::{design, DesignOptions, Transform};
 use ts_model::design_file::ControllerGains;
 use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};
@@ -21,6 +19,23 @@ fn matrix(rows: &[Vec<f64>]) -> DMatrix<f64> {
 /// (G1, K_i) of a gain set as matrices.
 fn gains(g: &ControllerGains) -> (DMatrix<f64>, Vec<DMatrix<f64>>) {
     (matrix(&g.g1), g.k.iter().map(|k| matrix(k)).collect())
+}
+
+/// The sampled loop of `model` with the gains G1 = `g1`, K_i = `k` and sub-step `dt`.
+fn sampled_loop<'a>(
+    model: &'a TsModel,
+    tr: &'a Transform,
+    g1: &'a DMatrix<f64>,
+    k: &'a [DMatrix<f64>],
+    dt: f64,
+) -> SampledLoop<'a> {
+    SampledLoop {
+        model,
+        tr,
+        g1,
+        k,
+        dt,
+    }
 }
 
 fn transform(m: &TsModel) -> Transform {
@@ -48,9 +63,14 @@ impl Loop {
         Loop::paper(published_gains(&TsModel::paper()).unwrap())
     }
 
-    /// [`h_max_coupled`] of this loop at dt = DT.
+    /// [`SampledLoop::h_max`] of this loop at dt = DT.
     fn h_max(&self, coupling: Coupling) -> f64 {
-        h_max_coupled(&self.m, &self.tr, &self.g1, &self.k, DT, coupling).unwrap()
+        self.sampled(&self.k).h_max(coupling).unwrap()
+    }
+
+    /// This loop with the gains `k` at dt = DT.
+    fn sampled<'a>(&'a self, k: &'a [DMatrix<f64>]) -> SampledLoop<'a> {
+        sampled_loop(&self.m, &self.tr, &self.g1, k, DT)
     }
 
     /// A 40 s run of the loop with step h and xi = c x2.
@@ -173,7 +193,7 @@ fn origin_crossing(p: &Loop, c: f64, coupling: Coupling) -> f64 {
     let (a, b, kk) = origin_map(&p.m, &p.k, c);
     let mut h = 1e-3;
     while h < 2.0 {
-        let map = one_step_map(&a, &b, &p.m.c, &p.tr, &p.g1, &kk, DT, h, coupling);
+        let map = p.sampled(&p.k).one_step_map(&a, &b, &kk, h, coupling);
         if radius(&map) >= 1.0 {
             return h;
         }
@@ -205,12 +225,16 @@ fn paper_h_max() {
     let tr = transform(&m);
     for (name, g) in paper_gain_sets() {
         let (g1, k) = gains(&g);
+        let (at_dt, at_0) = (
+            sampled_loop(&m, &tr, &g1, &k, DT),
+            sampled_loop(&m, &tr, &g1, &k, 0.0),
+        );
         for coupling in [Coupling::GaussSeidel, Coupling::Jacobi] {
-            let h = h_max_coupled(&m, &tr, &g1, &k, DT, coupling).unwrap();
-            let h0 = h_max_coupled(&m, &tr, &g1, &k, 0.0, coupling).unwrap();
+            let h = at_dt.h_max(coupling).unwrap();
+            let h0 = at_0.h_max(coupling).unwrap();
             eprintln!("{name} {coupling:?}: h_max = {h} (dt = 1e-4), {h0} (dt -> 0)");
             // The bisection brackets a crossing of the spectral radius through 1.
-            let rho = |h| spectral_radius(&m, &tr, &g1, &k, DT, h, coupling);
+            let rho = |h| at_dt.spectral_radius(h, coupling);
             assert!(
                 rho(h * (1.0 - 1e-6)) < 1.0 && rho(h * (1.0 + 1e-6)) >= 1.0,
                 "{name}"
@@ -226,8 +250,8 @@ fn paper_h_max() {
             }
             assert!(((h - h0) / h).abs() < 1e-4, "dt -> 0: {h0} vs {h}");
         }
-        let gs = h_max(&m, &tr, &g1, &k, DT).unwrap();
-        let ja = h_max_coupled(&m, &tr, &g1, &k, DT, Coupling::Jacobi).unwrap();
+        let gs = at_dt.h_max(Coupling::GaussSeidel).unwrap();
+        let ja = at_dt.h_max(Coupling::Jacobi).unwrap();
         assert!(ja < 0.5 * gs, "Jacobi {ja} vs Gauss-Seidel {gs}");
         if name == "published" {
             assert!((gs - 0.112438).abs() < 1e-5, "{gs}");
@@ -243,12 +267,14 @@ fn none_and_zero() {
     let p = Loop::published();
     // K = 0: the open loop (A_2 has an eigenvalue of about 8.2) is not stable for any h.
     let zero: Vec<DMatrix<f64>> = p.k.iter().map(|k| k * 0.0).collect();
-    assert_eq!(h_max(&p.m, &p.tr, &p.g1, &zero, DT), Some(0.0));
+    assert_eq!(p.sampled(&zero).h_max(Coupling::GaussSeidel), Some(0.0));
     // A model whose single rule is stable in open loop with K = 0: stable for every h.
     let text = one_rule_text("-x1", "-2 * x2 + u", "[[-1.0, 0.0], [0.0, -2.0]]");
     let m1 = ts_model::file::parse_model(&text, "stable.toml").unwrap();
     let tr1 = transform(&m1);
-    assert_eq!(h_max(&m1, &tr1, &p.g1, &[DMatrix::zeros(1, 2)], DT), None);
+    let k1 = [DMatrix::zeros(1, 2)];
+    let one_rule = sampled_loop(&m1, &tr1, &p.g1, &k1, DT);
+    assert_eq!(one_rule.h_max(Coupling::GaussSeidel), None);
 }
 
 /// The paper's model reduced to one rule with the given plant f and A (B = [0; 1]), xi = c x2.
@@ -309,7 +335,7 @@ fn the_map_is_what_the_runtime_does() {
         let n = (1.0 / h).round() as usize;
         let map = |coupling| {
             let (a, b) = (&m.rules[0].a, &m.rules[0].b);
-            one_step_map(a, b, &m.c, &tr, &g1, &k[0], DT, h, coupling)
+            sampled_loop(&m, &tr, &g1, &k, DT).one_step_map(a, b, &k[0], h, coupling)
         };
         // Gauss-Seidel.
         let states = gauss_seidel_states(&m, &g, h, n, 0.0, &x0, &x_hat0).unwrap();

@@ -140,21 +140,17 @@ pub fn f_il(
 }
 
 /// The (55) combination `2/(s-1) F_ii + F_il + F_li` for (i, l) (`F_11` alone when s = 1), of
-/// the `F_il` that `f` gives: one order of terms for the nalgebra re-check and the builder's LMIs.
-fn combine55<M>(
+/// the `F_il` that `f` gives, with nalgebra. The re-check's; the LMI builder (form55.rs) writes its
+/// own, so that a slip in one is not repeated in the other.
+fn combine55(
     ns: usize,
     (i, l): (usize, usize),
-    f: impl Fn(usize, usize) -> M,
-    scale: impl Fn(M, f64) -> M,
-    add: impl Fn(M, M) -> M,
-) -> M {
+    f: impl Fn(usize, usize) -> DMatrix<f64>,
+) -> DMatrix<f64> {
     if ns == 1 {
         return f(0, 0);
     }
-    add(
-        add(scale(f(i, i), 2.0 / (ns as f64 - 1.0)), f(i, l)),
-        f(l, i),
-    )
+    f(i, i) * (2.0 / (ns as f64 - 1.0)) + f(i, l) + f(l, i)
 }
 
 fn pairs(ns: usize) -> Vec<(usize, usize)> {
@@ -404,13 +400,7 @@ pub fn recheck_gains(
     for (i, l) in pairs(ns) {
         out.push(recheck::nsd(
             cond_name(ns, i, l),
-            &combine55(
-                ns,
-                (i, l),
-                |i, l| f_il(p, i, l, h, &s, mu),
-                |m, w| m * w,
-                |a, b| a + b,
-            ),
+            &combine55(ns, (i, l), |i, l| f_il(p, i, l, h, &s, mu)),
             p.delta,
         ));
     }

@@ -10,7 +10,7 @@
 //! the same (H, S_l, mu) as their feasible set: given a solution of (55) take `Z = Q Q' / mu'`;
 //! given a reduced solution, `Z >= Q Q' / mu'` gives (55). The re-check is on (55) itself.
 
-use super::{combine55, cond_name, gram_inv, pairs, Block22, ControllerProblem};
+use super::{cond_name, gram_inv, pairs, Block22, ControllerProblem};
 use crate::lmi::{Affine, Sdp};
 use nalgebra::DMatrix;
 
@@ -156,14 +156,16 @@ fn add_conditions(
     };
     let mut shared = None;
     for (i, l) in pairs(ns) {
-        let m = combine55(
-            ns,
-            (i, l),
-            |i, l| f_il_affine(p, i, l, h, s, mu),
-            |m, w| m.scale(w),
-            |a, b| a.add(&b),
-        )
-        .add(&rhs);
+        // The LMI's own combination, not the re-check's `combine55`: the two stay independent.
+        let m = if ns == 1 {
+            f_il_affine(p, 0, 0, h, s, mu)
+        } else {
+            f_il_affine(p, i, i, h, s, mu)
+                .scale(2.0 / (ns as f64 - 1.0))
+                .add(&f_il_affine(p, i, l, h, s, mu))
+                .add(&f_il_affine(p, l, i, h, s, mu))
+        };
+        let m = m.add(&rhs);
         if !reduce {
             sdp.nsd(cond_name(ns, i, l), m);
             continue;

@@ -2,6 +2,7 @@
 //! are repeated, and each measurement within a round is the minimum of a few repetitions (the
 //! least disturbed one: interference only ever adds time).
 
+use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -71,6 +72,16 @@ impl Summary {
 
     pub fn json(&self) -> serde_json::Value {
         serde_json::json!({"median": self.median, "min": self.min, "max": self.max, "n": self.n})
+    }
+}
+
+/// Appends one round's samples, each to its named series (created on its first round).
+pub fn push_round<'k>(
+    series: &mut BTreeMap<&'k str, Vec<f64>>,
+    round: impl IntoIterator<Item = (&'k str, f64)>,
+) {
+    for (key, x) in round {
+        series.entry(key).or_default().push(x);
     }
 }
 

@@ -67,13 +67,19 @@ impl StepError {
     }
 }
 
+/// Index and value of the first non-finite entry of `v`: the content of both NonFinite errors
+/// (a step's [`StepError`], a parameter set's [`observer::ParamError`]).
+pub(crate) fn first_non_finite(v: &[f64]) -> Option<(usize, f64)> {
+    v.iter().position(|x| !x.is_finite()).map(|i| (i, v[i]))
+}
+
 /// First non-finite entry of `v`, as an error naming `quantity`.
 pub(crate) fn check_finite(quantity: &'static str, v: &[f64]) -> Result<(), StepError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(StepError::NonFinite {
+    match first_non_finite(v) {
+        Some((index, value)) => Err(StepError::NonFinite {
             quantity,
             index,
-            value: v[index],
+            value,
         }),
         None => Ok(()),
     }

@@ -12,7 +12,7 @@ use ts_design::controller::{self, Block22, ControllerProblem, Mode};
 use ts_design::{design, observer, DesignOptions};
 use ts_model::model::Objective;
 use ts_model::TsModel;
-use tsfmu_bench::timing::{adaptive_secs, summaries_json, summary};
+use tsfmu_bench::timing::{adaptive_secs, push_round, summaries_json, summary};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -106,20 +106,21 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
             }
             proc_py = proc_py.min(wall);
         }
-        for (key, x) in [
-            ("rust_design_s", rust_design),
-            ("rust_lmis_s", rust_lmis),
-            ("cvxpy_lmis_s", cvx_lmis),
-            ("cvxpy_solver_s", cvx_solver),
-            ("python_design_s", py_design),
-            ("rust_process_s", proc_rust),
-            ("python_process_s", proc_py),
-            ("cvxpy:rust_lmis", cvx_lmis / rust_lmis),
-            ("python:rust_design", py_design / rust_design),
-            ("python:rust_process", proc_py / proc_rust),
-        ] {
-            v.entry(key).or_default().push(x);
-        }
+        push_round(
+            &mut v,
+            [
+                ("rust_design_s", rust_design),
+                ("rust_lmis_s", rust_lmis),
+                ("cvxpy_lmis_s", cvx_lmis),
+                ("cvxpy_solver_s", cvx_solver),
+                ("python_design_s", py_design),
+                ("rust_process_s", proc_rust),
+                ("python_process_s", proc_py),
+                ("cvxpy:rust_lmis", cvx_lmis / rust_lmis),
+                ("python:rust_design", py_design / rust_design),
+                ("python:rust_process", proc_py / proc_rust),
+            ],
+        );
     }
     Ok(report(&v))
 }

@@ -4,7 +4,6 @@
 
 use crate::{py, ratio, Ctx, Section};
 use anyhow::{bail, Context, Result};
-use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -15,7 +14,7 @@ use tsfmu::cosim::slave::FmuSlave;
 use tsfmu::cosim::Slave;
 use tsfmu_bench::fmu_replay;
 use tsfmu_bench::replay::{self, Fig1};
-use tsfmu_bench::timing::{adaptive_secs, min_secs, summary};
+use tsfmu_bench::timing::{adaptive_secs, min_secs, push_round, summaries_json, summary};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -174,38 +173,33 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
             .unwrap_or_default();
         let (fw, ff) = (py::f64_of(&fp, "wall_s")?, py::f64_of(&fp, "fmi_s")?);
         let nw = py::f64_of(&np, "wall_s")?;
-        for (k, x) in [
-            ("runtime_s", rt),
-            ("model_work_s", work_c + work_p),
-            ("controller_work_s", work_c),
-            ("plant_work_s", work_p),
-            ("fmu_master_s", fm),
-            ("fmu_master_exact_s", fm_exact),
-            ("tsfmu_process_s", proc_wall),
-            ("tsfmu_process_plant_dt3_s", proc_dt3),
-            ("fmpy_s", fw),
-            ("fmpy_in_calls_s", ff),
-            ("numpy_s", nw),
-            ("numpy:runtime", nw / rt),
-            ("numpy:fmu_master", nw / fm),
-            ("numpy:tsfmu_process", nw / proc_wall),
-            ("fmpy:fmu_master", fw / fm),
-            ("fmpy:fmu_master_exact", fw / fm_exact),
-            ("fmu_master:runtime", fm / rt),
-        ] {
-            v.entry(k).or_default().push(x);
-        }
+        push_round(
+            &mut v,
+            [
+                ("runtime_s", rt),
+                ("model_work_s", work_c + work_p),
+                ("controller_work_s", work_c),
+                ("plant_work_s", work_p),
+                ("fmu_master_s", fm),
+                ("fmu_master_exact_s", fm_exact),
+                ("tsfmu_process_s", proc_wall),
+                ("tsfmu_process_plant_dt3_s", proc_dt3),
+                ("fmpy_s", fw),
+                ("fmpy_in_calls_s", ff),
+                ("numpy_s", nw),
+                ("numpy:runtime", nw / rt),
+                ("numpy:fmu_master", nw / fm),
+                ("numpy:tsfmu_process", nw / proc_wall),
+                ("fmpy:fmu_master", fw / fm),
+                ("fmpy:fmu_master_exact", fw / fm_exact),
+                ("fmu_master:runtime", fm / rt),
+            ],
+        );
     }
     // All masters ran the same loop: the numpy one to rounding, the FMU one exactly.
     let tr = simulate(model, &fig.gains, &opts)?;
     let x_end = tr.x_at(tr.len() - 1).to_vec();
-    let d = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-    };
-    Ok(report(&v, &x_end, &x_fmu, &x_np, d))
+    Ok(report(&v, &x_end, &x_fmu, &x_np))
 }
 
 fn report(
@@ -213,7 +207,6 @@ fn report(
     x_end: &[f64],
     x_fmu: &[f64],
     x_np: &[f64],
-    d: impl Fn(&[f64], &[f64]) -> f64,
 ) -> Section {
     let s = |k: &str| summary(&v[k]);
     let r = |k: &str| {
@@ -293,16 +286,12 @@ fn report(
          controller sees y(t_k+1)) - runtime (y(t_k)) = {:.1e}.\n",
         r("numpy:fmu_master"),
         r("numpy:tsfmu_process"),
-        d(x_np, x_end),
-        d(x_fmu, x_end),
+        replay::max_abs_diff(x_np, x_end),
+        replay::max_abs_diff(x_fmu, x_end),
     );
-    let json = json!(v
-        .iter()
-        .map(|(k, x)| (k.to_string(), summary(x).json()))
-        .collect::<serde_json::Map<_, _>>());
     Section {
         name: "whole",
         markdown: md,
-        json,
+        json: summaries_json(v),
     }
 }

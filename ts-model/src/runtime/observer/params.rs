@@ -1,6 +1,7 @@
 //! The observer's tunable parameters and their validation: G1, G2 (32), K_i (34), alpha and P21
 //! of (19), the injection's discretisation, dt, eps, the divergence limit.
 
+use super::super::first_non_finite;
 use super::super::linalg::sym_eigen;
 use crate::design_file::{ControllerGains, Rows};
 
@@ -360,12 +361,8 @@ fn flatten(
 }
 
 fn check_params_finite(name: &'static str, v: &[f64]) -> Result<(), ParamError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(ParamError::NonFinite {
-            name,
-            index,
-            value: v[index],
-        }),
+    match first_non_finite(v) {
+        Some((index, value)) => Err(ParamError::NonFinite { name, index, value }),
         None => Ok(()),
     }
 }

@@ -23,6 +23,15 @@ pub fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+/// The plane rotation (m_i, m_j) <- (c m_i - s m_j, s m_i + c m_j): one column or row pair of
+/// a Jacobi step.
+#[inline]
+fn rotate(m: &mut [f64], i: usize, j: usize, c: f64, s: f64) {
+    let (mi, mj) = (m[i], m[j]);
+    m[i] = c * mi - s * mj;
+    m[j] = s * mi + c * mj;
+}
+
 /// Eigen-decomposition of the symmetric n x n matrix `a` (overwritten) by cyclic Jacobi
 /// rotations: afterwards `a = V diag(w) V'` with `vecs` = V row-major (columns are eigenvectors).
 /// Allocation-free; returns false if the off-diagonal did not vanish within the sweep limit.
@@ -57,22 +66,13 @@ pub fn sym_eigen(a: &mut [f64], n: usize, vecs: &mut [f64], w: &mut [f64]) -> bo
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
                 for k in 0..n {
-                    let akp = a[k * n + p];
-                    let akq = a[k * n + q];
-                    a[k * n + p] = c * akp - s * akq;
-                    a[k * n + q] = s * akp + c * akq;
+                    rotate(a, k * n + p, k * n + q, c, s);
                 }
                 for k in 0..n {
-                    let apk = a[p * n + k];
-                    let aqk = a[q * n + k];
-                    a[p * n + k] = c * apk - s * aqk;
-                    a[q * n + k] = s * apk + c * aqk;
+                    rotate(a, p * n + k, q * n + k, c, s);
                 }
                 for k in 0..n {
-                    let vkp = vecs[k * n + p];
-                    let vkq = vecs[k * n + q];
-                    vecs[k * n + p] = c * vkp - s * vkq;
-                    vecs[k * n + q] = s * vkp + c * vkq;
+                    rotate(vecs, k * n + p, k * n + q, c, s);
                 }
             }
         }

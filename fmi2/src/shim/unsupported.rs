@@ -6,6 +6,18 @@ use crate::guard::call;
 use crate::mode::allowed;
 use crate::{sys, Model};
 
+/// The refusal every function of this file makes: fmi2Error, naming the flag that says so.
+fn refuse<M: Model>(
+    c: sys::fmi2Component,
+    func: &'static str,
+    allowed: u32,
+    flag: &'static str,
+) -> sys::fmi2Status {
+    call::<M>(c, func, allowed, |_, _| {
+        Err(bad(format!("not supported ({flag})")))
+    })
+}
+
 pub unsafe fn get_directional_derivative<M: Model>(
     c: sys::fmi2Component,
     _unknown: *const u32,
@@ -15,15 +27,11 @@ pub unsafe fn get_directional_derivative<M: Model>(
     _dv_known: *const f64,
     _dv_unknown: *mut f64,
 ) -> sys::fmi2Status {
-    call::<M>(
+    refuse::<M>(
         c,
         "fmi2GetDirectionalDerivative",
         allowed::GET_DIRECTIONAL_DERIVATIVE,
-        |_, _| {
-            Err(bad(
-                "not supported (providesDirectionalDerivative=\"false\")",
-            ))
-        },
+        "providesDirectionalDerivative=\"false\"",
     )
 }
 
@@ -34,11 +42,11 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     _order: *const i32,
     _value: *const f64,
 ) -> sys::fmi2Status {
-    call::<M>(
+    refuse::<M>(
         c,
         "fmi2SetRealInputDerivatives",
         allowed::SET_REAL_INPUT_DERIVATIVES,
-        |_, _| Err(bad("not supported (canInterpolateInputs=\"false\")")),
+        "canInterpolateInputs=\"false\"",
     )
 }
 
@@ -49,10 +57,10 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     _order: *const i32,
     _value: *mut f64,
 ) -> sys::fmi2Status {
-    call::<M>(
+    refuse::<M>(
         c,
         "fmi2GetRealOutputDerivatives",
         allowed::GET_REAL_OUTPUT_DERIVATIVES,
-        |_, _| Err(bad("not supported (maxOutputDerivativeOrder=\"0\")")),
+        "maxOutputDerivativeOrder=\"0\"",
     )
 }

@@ -258,6 +258,28 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
     }
 }
 
+/// One tunable parameter per entry of a gain matrix `m` (`rows` x `cols`), row after row (the
+/// order of the value references).
+fn push_gain_matrix(
+    v: &mut Vec<ScalarVariable>,
+    m: &[Vec<f64>],
+    (rows, cols): (usize, usize),
+    name_vr: impl Fn(usize, usize) -> (String, u32),
+    describe: impl Fn(usize, usize) -> String,
+) {
+    for i in 0..rows {
+        for j in 0..cols {
+            let (name, vr) = name_vr(i, j);
+            v.push(
+                ScalarVariable::real(name, vr)
+                    .tunable_parameter()
+                    .start(m[i][j])
+                    .describe(describe(i, j)),
+            );
+        }
+    }
+}
+
 /// Tunable G1, G2 of (31)-(32).
 fn observer_gains(
     model: &TsModel,
@@ -281,19 +303,13 @@ fn observer_gains(
             "injection gain G2 of the observer (31)-(32); the implicit injection needs C G2 = I",
         ),
     ] {
-        for i in 0..nx {
-            for j in 0..ny {
-                v.push(
-                    ScalarVariable::real(
-                        matrix_name(name, i + 1, j + 1),
-                        vr0 + (i * ny + j) as u32,
-                    )
-                    .tunable_parameter()
-                    .start(m[i][j])
-                    .describe(format!("{what}: row {}, column {}", xs[i], ys[j])),
-                );
-            }
-        }
+        push_gain_matrix(
+            v,
+            m,
+            (nx, ny),
+            |i, j| (matrix_name(name, i + 1, j + 1), vr0 + (i * ny + j) as u32),
+            |i, j| format!("{what}: row {}, column {}", xs[i], ys[j]),
+        );
     }
 }
 
@@ -307,22 +323,21 @@ fn controller_gains(
     let (nx, nu) = (l.nx, l.nu);
     let (xs, us) = (&model.state_names, &model.input_names);
     for (r, kr) in gains.k.iter().enumerate() {
-        for k in 0..nu {
-            for i in 0..nx {
-                v.push(
-                    ScalarVariable::real(k_name(r, k, i), l.k_at(r, k, i))
-                        .tunable_parameter()
-                        .start(kr[k][i])
-                        .describe(format!(
-                            "controller gain K_{} of rule {} (34): row {}, column {}",
-                            r + 1,
-                            r + 1,
-                            us[k],
-                            xs[i]
-                        )),
-                );
-            }
-        }
+        push_gain_matrix(
+            v,
+            kr,
+            (nu, nx),
+            |k, i| (k_name(r, k, i), l.k_at(r, k, i)),
+            |k, i| {
+                format!(
+                    "controller gain K_{} of rule {} (34): row {}, column {}",
+                    r + 1,
+                    r + 1,
+                    us[k],
+                    xs[i]
+                )
+            },
+        );
     }
 }
 
@@ -345,22 +360,23 @@ fn injection_gain(
                  (0: no injection, a Luenberger observer)",
             ),
     );
-    for i in 0..ny {
-        for j in 0..ny {
-            v.push(
-                ScalarVariable::real(
-                    matrix_name("P21", i + 1, j + 1),
-                    l.p21 + (i * ny + j) as u32,
-                )
-                .tunable_parameter()
-                .start(gains.p21[i][j])
-                .describe(format!(
-                    "P^21 of (19)-(20), symmetric positive definite: row {}, column {}",
-                    ys[i], ys[j]
-                )),
-            );
-        }
-    }
+    push_gain_matrix(
+        v,
+        &gains.p21,
+        (ny, ny),
+        |i, j| {
+            (
+                matrix_name("P21", i + 1, j + 1),
+                l.p21 + (i * ny + j) as u32,
+            )
+        },
+        |i, j| {
+            format!(
+                "P^21 of (19)-(20), symmetric positive definite: row {}, column {}",
+                ys[i], ys[j]
+            )
+        },
+    );
 }
 
 /// x_hat0, dt, eps (fixed) and the tunable injection discretisation.

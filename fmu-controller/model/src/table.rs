@@ -260,6 +260,7 @@ fn estimates(model: &TsModel, l: &Layout, v: &mut Vec<ScalarVariable>) {
 
 /// One tunable parameter per entry of a gain matrix `m` (`rows` x `cols`), row after row (the
 /// order of the value references).
+#[allow(clippy::needless_range_loop)] // i, j also name the entry and its value reference
 fn push_gain_matrix(
     v: &mut Vec<ScalarVariable>,
     m: &[Vec<f64>],

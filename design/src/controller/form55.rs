@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 /// max-margin re-solve's (`MARGIN_RESOLVE_MAX_ROWS`), so the examples (paper: 84 rows,
 /// three_state: 720) keep the full form and their designs byte for byte, and a design solved
 /// in the reduced form never re-solves for the margin under `MarginSolve::Auto`.
-pub const REDUCED_FROM_ROWS: usize = 1000;
+pub const REDUCED_FROM_ROWS: usize = crate::MARGIN_RESOLVE_MAX_ROWS;
 
 /// The number of (55) instances.
 pub(super) fn instances(s: usize) -> usize {

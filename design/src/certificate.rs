@@ -123,19 +123,19 @@ impl Certificate {
         let pv = obs.certificate.as_ref().map(|c| blkdiag(&c.p11, &c.p21));
         let decay_rate = match (margin_z, h, &pv) {
             (Some(mz), Some(h), Some(pv)) if mz > 0.0 => {
-                let (hmin, hmax) = sym_eig_range(h);
+                let (_, hmax) = sym_eig_range(h);
                 // lambda(P~) = 1 / lambda(H).
                 let pmin = 1.0 / hmax;
                 let pe = tr.t.transpose() * pv * &tr.t;
                 let (_, pemax) = sym_eig_range(&pe);
-                let _ = hmin;
                 Some(mz * pmin.min(pmin * pmin / pemax))
             }
             _ => None,
         };
         let validity = match (h, &pv) {
             (Some(h), Some(pv)) => {
-                let mut v = validity(model, tr, od, h, pv, &ctrl.k);
+                let v = LevelSet { model, tr, h, pv };
+                let mut v = v.validity(od, &ctrl.k);
                 if let Some((gs, jac)) = h_max {
                     v.h_max = gs;
                     v.h_max_jacobi = jac;
@@ -236,73 +236,125 @@ fn blkdiag(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// docs/certificate.md, section 5 (a), (b).
-fn validity(
-    model: &TsModel,
-    tr: &Transform,
-    od: &ObserverData,
-    h: &DMatrix<f64>,
-    pv: &DMatrix<f64>,
-    k: &[DMatrix<f64>],
-) -> Validity {
-    let nx = model.nx();
-    let mut notes = Vec::new();
-    let x0 = model
-        .plant
-        .as_ref()
-        .map(|p| DMatrix::from_column_slice(nx, 1, &p.x0))
-        .unwrap_or_else(|| DMatrix::zeros(nx, 1));
-    // (a) The controller starts at x_hat0 = 0 (its default).
-    let ev = &tr.t * &x0;
-    let e0_v11 = ev.rows(0, tr.n1).norm();
-    let e0_v21 = ev.rows(tr.n1, tr.ny).norm();
-    let start_in_e = e0_v11 <= od.k.ev11 && e0_v21 <= od.k.ev21;
-    // (b) Each constraint on the level c of V, in order; the first smallest wins.
-    let mut limits: Vec<(f64, String)> = Vec::new();
-    let x0_in_region = match &model.region {
-        Some(r) => {
-            region_limits(model, r, h, &mut limits);
-            if !r.u.is_empty() {
-                input_limits(model, r, tr, h, pv, k, &mut limits);
-            }
-            r.x.iter()
-                .zip(x0.iter())
-                .all(|([lo, hi], v)| *lo <= *v && *v <= *hi)
-        }
-        None => {
-            notes.push("the model has no [region]: no level set is computed".into());
-            limits.push((0.0, "no region".into()));
-            false
-        }
-    };
-    e_limits(tr, od, pv, &mut limits);
-    let (mut level, limited) =
-        limits
-            .into_iter()
-            .fold((f64::INFINITY, String::from("nothing")), |a, b| {
-                if b.0 < a.0 {
-                    b
-                } else {
-                    a
+/// The level sets of V = x' P~ x + e_v' Pv e_v (docs/certificate.md, section 5), P~ = H^-1.
+struct LevelSet<'a> {
+    model: &'a TsModel,
+    tr: &'a Transform,
+    h: &'a DMatrix<f64>,
+    /// blkdiag(P11, P21).
+    pv: &'a DMatrix<f64>,
+}
+
+impl LevelSet<'_> {
+    /// docs/certificate.md, section 5 (a), (b).
+    fn validity(&self, od: &ObserverData, k: &[DMatrix<f64>]) -> Validity {
+        let LevelSet { model, tr, h, .. } = *self;
+        let nx = model.nx();
+        let mut notes = Vec::new();
+        let x0 = model
+            .plant
+            .as_ref()
+            .map(|p| DMatrix::from_column_slice(nx, 1, &p.x0))
+            .unwrap_or_else(|| DMatrix::zeros(nx, 1));
+        // (a) The controller starts at x_hat0 = 0 (its default).
+        let ev = &tr.t * &x0;
+        let e0_v11 = ev.rows(0, tr.n1).norm();
+        let e0_v21 = ev.rows(tr.n1, tr.ny).norm();
+        let start_in_e = e0_v11 <= od.k.ev11 && e0_v21 <= od.k.ev21;
+        // (b) Each constraint on the level c of V, in order; the first smallest wins.
+        let mut limits: Vec<(f64, String)> = Vec::new();
+        let x0_in_region = match &model.region {
+            Some(r) => {
+                self.region_limits(r, &mut limits);
+                if !r.u.is_empty() {
+                    self.input_limits(r, k, &mut limits);
                 }
-            });
-    if !level.is_finite() {
-        level = 0.0;
+                r.x.iter()
+                    .zip(x0.iter())
+                    .all(|([lo, hi], v)| *lo <= *v && *v <= *hi)
+            }
+            None => {
+                notes.push("the model has no [region]: no level set is computed".into());
+                limits.push((0.0, "no region".into()));
+                false
+            }
+        };
+        self.e_limits(od, &mut limits);
+        let (mut level, limited) =
+            limits
+                .into_iter()
+                .fold((f64::INFINITY, String::from("nothing")), |a, b| {
+                    if b.0 < a.0 {
+                        b
+                    } else {
+                        a
+                    }
+                });
+        if !level.is_finite() {
+            level = 0.0;
+        }
+        let (semi_axes, axes) = x_section(h, level, nx);
+        Validity {
+            e0_v11,
+            e0_v21,
+            start_in_e,
+            x0_in_region,
+            level,
+            level_limited_by: limited,
+            semi_axes,
+            axes,
+            h_max: None,
+            h_max_jacobi: None,
+            h_max_computed: false,
+            notes,
+        }
     }
-    let (semi_axes, axes) = x_section(h, level, nx);
-    Validity {
-        e0_v11,
-        e0_v21,
-        start_in_e,
-        x0_in_region,
-        level,
-        level_limited_by: limited,
-        semi_axes,
-        axes,
-        h_max: None,
-        h_max_jacobi: None,
-        h_max_computed: false,
-        notes,
+
+    /// The half-width m_j of each state's range around 0 limits c to m_j^2 / H_jj.
+    fn region_limits(&self, r: &Region, limits: &mut Vec<(f64, String)>) {
+        for (j, range) in r.x.iter().enumerate() {
+            let m = half_width(range);
+            limits.push((
+                m * m / self.h[(j, j)],
+                format!("region of {}", self.model.state_names[j]),
+            ));
+        }
+    }
+
+    /// u = -K_z (x - T^-1 e_v): max |k'(x - T^-1 e_v)| = sqrt(c (k'Hk + k'T^-1 Pv^-1 T^-T k))
+    /// must stay inside each input's range, for every K_l.
+    fn input_limits(&self, r: &Region, k: &[DMatrix<f64>], limits: &mut Vec<(f64, String)>) {
+        let LevelSet { model, tr, h, pv } = *self;
+        let Some(pv_inv) = pv.clone().try_inverse() else {
+            return;
+        };
+        let m = &tr.t_inv * pv_inv * tr.t_inv.transpose();
+        for kl in k {
+            for (j, range) in r.u.iter().enumerate() {
+                let row = kl.row(j).transpose();
+                let q =
+                    (row.transpose() * h * &row)[(0, 0)] + (row.transpose() * &m * &row)[(0, 0)];
+                let ub = half_width(range);
+                if q > 0.0 {
+                    limits.push((
+                        ub * ub / q,
+                        format!("input range of {}", model.input_names[j]),
+                    ));
+                }
+            }
+        }
+    }
+
+    /// The level set must lie inside E: c <= ev11^2 min eig(Pv^11) and ev21^2 min eig(Pv^22).
+    fn e_limits(&self, od: &ObserverData, limits: &mut Vec<(f64, String)>) {
+        let LevelSet { tr, pv, .. } = *self;
+        let n1 = tr.n1;
+        if n1 > 0 {
+            let (p11min, _) = sym_eig_range(&pv.view((0, 0), (n1, n1)).into_owned());
+            limits.push((od.k.ev11 * od.k.ev11 * p11min, "E11".into()));
+        }
+        let (p21min, _) = sym_eig_range(&pv.view((n1, n1), (tr.ny, tr.ny)).into_owned());
+        limits.push((od.k.ev21 * od.k.ev21 * p21min, "E21".into()));
     }
 }
 
@@ -313,58 +365,6 @@ fn half_width([lo, hi]: &[f64; 2]) -> f64 {
     } else {
         0.0
     }
-}
-
-/// The half-width m_j of each state's range around 0 limits c to m_j^2 / H_jj.
-fn region_limits(model: &TsModel, r: &Region, h: &DMatrix<f64>, limits: &mut Vec<(f64, String)>) {
-    for (j, range) in r.x.iter().enumerate() {
-        let m = half_width(range);
-        limits.push((
-            m * m / h[(j, j)],
-            format!("region of {}", model.state_names[j]),
-        ));
-    }
-}
-
-/// u = -K_z (x - T^-1 e_v): max |k'(x - T^-1 e_v)| = sqrt(c (k'Hk + k'T^-1 Pv^-1 T^-T k))
-/// must stay inside each input's range, for every K_l.
-fn input_limits(
-    model: &TsModel,
-    r: &Region,
-    tr: &Transform,
-    h: &DMatrix<f64>,
-    pv: &DMatrix<f64>,
-    k: &[DMatrix<f64>],
-    limits: &mut Vec<(f64, String)>,
-) {
-    let Some(pv_inv) = pv.clone().try_inverse() else {
-        return;
-    };
-    let m = &tr.t_inv * pv_inv * tr.t_inv.transpose();
-    for kl in k {
-        for (j, range) in r.u.iter().enumerate() {
-            let row = kl.row(j).transpose();
-            let q = (row.transpose() * h * &row)[(0, 0)] + (row.transpose() * &m * &row)[(0, 0)];
-            let ub = half_width(range);
-            if q > 0.0 {
-                limits.push((
-                    ub * ub / q,
-                    format!("input range of {}", model.input_names[j]),
-                ));
-            }
-        }
-    }
-}
-
-/// The level set must lie inside E: c <= ev11^2 min eig(Pv^11) and ev21^2 min eig(Pv^22).
-fn e_limits(tr: &Transform, od: &ObserverData, pv: &DMatrix<f64>, limits: &mut Vec<(f64, String)>) {
-    let n1 = tr.n1;
-    if n1 > 0 {
-        let (p11min, _) = sym_eig_range(&pv.view((0, 0), (n1, n1)).into_owned());
-        limits.push((od.k.ev11 * od.k.ev11 * p11min, "E11".into()));
-    }
-    let (p21min, _) = sym_eig_range(&pv.view((n1, n1), (tr.ny, tr.ny)).into_owned());
-    limits.push((od.k.ev21 * od.k.ev21 * p21min, "E21".into()));
 }
 
 /// Semi-axes sqrt(c lambda_k(H)) and directions of the x-section x' H^-1 x <= c.

@@ -120,8 +120,7 @@ pub fn variable_table(
     measured_outputs(model, &l, &mut v);
     controls(model, &l, &mut v);
     estimates(model, &l, &mut v);
-    observer_gains(model, gains, &l, &mut v);
-    controller_gains(model, gains, &l, &mut v);
+    tunable_gains(model, gains, &l, &mut v);
     injection_gain(model, gains, &l, &mut v);
     solver_settings(model, &l, &mut v);
     let info = model_info(model, gains, &v);
@@ -281,15 +280,15 @@ fn push_gain_matrix(
     }
 }
 
-/// Tunable G1, G2 of (31)-(32).
-fn observer_gains(
+/// Tunable G1, G2 of (31)-(32), then K_l of (34), in value-reference order.
+fn tunable_gains(
     model: &TsModel,
     gains: &ControllerGains,
     l: &Layout,
     v: &mut Vec<ScalarVariable>,
 ) {
-    let (nx, ny) = (l.nx, l.ny);
-    let (xs, ys) = (&model.state_names, &model.output_names);
+    let (nx, ny, nu) = (l.nx, l.ny, l.nu);
+    let (xs, ys, us) = (&model.state_names, &model.output_names, &model.input_names);
     for (name, m, vr0, what) in [
         (
             "G1",
@@ -312,17 +311,6 @@ fn observer_gains(
             |i, j| format!("{what}: row {}, column {}", xs[i], ys[j]),
         );
     }
-}
-
-/// Tunable K_l of (34).
-fn controller_gains(
-    model: &TsModel,
-    gains: &ControllerGains,
-    l: &Layout,
-    v: &mut Vec<ScalarVariable>,
-) {
-    let (nx, nu) = (l.nx, l.nu);
-    let (xs, us) = (&model.state_names, &model.input_names);
     for (r, kr) in gains.k.iter().enumerate() {
         push_gain_matrix(
             v,

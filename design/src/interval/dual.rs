@@ -1,5 +1,6 @@
 //! [`Dual`]: first-order forward AD over intervals (value and gradient enclosures).
 
+use super::scalar::{abs_kink_gradient, clamp_kink_gradient, step_functions};
 use super::{IScalar, Interval};
 use ts_model::expr::ExprScalar;
 
@@ -74,16 +75,6 @@ impl<const N: usize> Dual<N> {
             *gi = gi.hull(bi);
         }
         Dual { v, g }
-    }
-
-    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
-    /// point, else one that may jump wherever `self` varies.
-    fn piecewise_constant(&self, v: Interval) -> Self {
-        if v.is_point() {
-            Dual::from_interval(v)
-        } else {
-            Dual::jumpy(v, &[self])
-        }
     }
 }
 
@@ -245,23 +236,11 @@ impl<const N: usize> ExprScalar for Dual<N> {
         } else if self.v.hi <= 0.0 {
             Dual { v, g: self.neg().g }
         } else {
-            let mut g = self.g;
-            for gi in g.iter_mut() {
-                let m = gi.mag();
-                *gi = Interval::new(-m, m);
-            }
+            let g = abs_kink_gradient(&self.g);
             Dual { v, g }
         }
     }
-    fn sign(&self) -> Self {
-        self.piecewise_constant(self.v.sign())
-    }
-    fn floor(&self) -> Self {
-        self.piecewise_constant(self.v.floor())
-    }
-    fn ceil(&self) -> Self {
-        self.piecewise_constant(self.v.ceil())
-    }
+    step_functions!(sign, floor, ceil);
 }
 
 impl<const N: usize> IScalar for Dual<N> {
@@ -290,11 +269,8 @@ impl<const N: usize> IScalar for Dual<N> {
         } else if self.v.hi <= 0.0 || self.v.lo >= 1.0 {
             Dual::from_interval(v)
         } else {
-            // A kink at 0 or 1: hull of the gradient and 0.
-            let mut g = self.g;
-            for gi in g.iter_mut() {
-                *gi = gi.hull(&Interval::ZERO);
-            }
+            // A kink at 0 or 1.
+            let g = clamp_kink_gradient(&self.g);
             Dual { v, g }
         }
     }

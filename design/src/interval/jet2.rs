@@ -1,6 +1,7 @@
 //! [`Jet2`]: second-order forward AD over intervals (value, gradient and Hessian enclosures).
 
 use super::round::{PI2_HI, PI2_LO};
+use super::scalar::{abs_kink_gradient, clamp_kink_gradient, step_functions};
 use super::{IScalar, Interval};
 use ts_model::expr::ExprScalar;
 
@@ -114,16 +115,6 @@ impl<const N: usize> Jet2<N> {
         let d1 = r.sqr().neg();
         let d2 = r.sqr().mul(&r).scale(2.0);
         self.chain(r, d1, d2)
-    }
-
-    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
-    /// point, else one that may jump wherever `self` varies.
-    fn piecewise_constant(&self, v: Interval) -> Self {
-        if v.is_point() {
-            Jet2::from_interval(v)
-        } else {
-            Jet2::broken(v, Jet2::jump_g(&[self]), &[self])
-        }
     }
 }
 
@@ -319,23 +310,11 @@ impl<const N: usize> ExprScalar for Jet2<N> {
         } else if self.v.hi <= 0.0 {
             self.neg().with_value(v)
         } else {
-            let mut g = self.g;
-            for gi in g.iter_mut() {
-                let m = gi.mag();
-                *gi = Interval::new(-m, m);
-            }
+            let g = abs_kink_gradient(&self.g);
             Jet2::broken(v, g, &[self])
         }
     }
-    fn sign(&self) -> Self {
-        self.piecewise_constant(self.v.sign())
-    }
-    fn floor(&self) -> Self {
-        self.piecewise_constant(self.v.floor())
-    }
-    fn ceil(&self) -> Self {
-        self.piecewise_constant(self.v.ceil())
-    }
+    step_functions!(sign, floor, ceil);
 }
 
 impl<const N: usize> IScalar for Jet2<N> {
@@ -365,10 +344,7 @@ impl<const N: usize> IScalar for Jet2<N> {
         } else if self.v.hi <= 0.0 || self.v.lo >= 1.0 {
             Jet2::from_interval(v)
         } else {
-            let mut g = self.g;
-            for gi in g.iter_mut() {
-                *gi = gi.hull(&Interval::ZERO);
-            }
+            let g = clamp_kink_gradient(&self.g);
             Jet2::broken(v, g, &[self])
         }
     }

@@ -15,6 +15,39 @@ pub trait IScalar: ExprScalar + Copy {
     fn clamp01(&self) -> Self;
     /// A quantity with value in `v` that may jump wherever any of `deps` varies.
     fn jump(v: Interval, deps: &[Self]) -> Self;
+    /// A step function's result (sign, floor, ceil) with value `v`: a constant where `v` is one
+    /// point, else one that may jump wherever `self` varies.
+    fn piecewise_constant(&self, v: Interval) -> Self {
+        if v.is_point() {
+            Self::from_interval(v)
+        } else {
+            Self::jump(v, std::slice::from_ref(self))
+        }
+    }
+}
+
+/// sign, floor and ceil of a derivative-carrying scalar with value field `v`: piecewise
+/// constant ([`IScalar::piecewise_constant`]).
+macro_rules! step_functions {
+    ($($f:ident),*) => {
+        $(fn $f(&self) -> Self {
+            self.piecewise_constant(self.v.$f())
+        })*
+    };
+}
+pub(super) use step_functions;
+
+/// The gradient of |x| where x's enclosure straddles 0: each entry's hull with its negation.
+pub(super) fn abs_kink_gradient<const N: usize>(g: &[Interval; N]) -> [Interval; N] {
+    g.map(|gi| {
+        let m = gi.mag();
+        Interval::new(-m, m)
+    })
+}
+
+/// The gradient of clamp(x, 0, 1) where x's enclosure holds a kink: each entry's hull with 0.
+pub(super) fn clamp_kink_gradient<const N: usize>(g: &[Interval; N]) -> [Interval; N] {
+    g.map(|gi| gi.hull(&Interval::ZERO))
 }
 
 /// Each operation of [`ExprScalar`] is the [`Interval`] method of the same name.

@@ -1,25 +1,19 @@
-//! The TOML schema of SPEC.toml as serde reads it, with its defaults; `super::parse` checks it
-//! field by field.
+//! The TOML schema of SPEC.toml as serde reads it, with its defaults (each table's `Default`,
+//! used for the table and for each missing key); `super::parse` checks it field by field.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
 #[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RawSpec {
     pub(super) fmus: Option<RawFmus>,
     pub(super) export: Option<RawExport>,
-    #[serde(default)]
     pub(super) run: RawRun,
-    #[serde(default)]
     pub(super) set: RawSet,
-    #[serde(default)]
     pub(super) vary: Vec<RawVary>,
-    #[serde(default)]
     pub(super) sampling: RawSampling,
-    #[serde(default)]
     pub(super) metrics: RawMetrics,
-    #[serde(default)]
     pub(super) plots: RawPlots,
 }
 
@@ -46,42 +40,27 @@ pub(super) struct RawExport {
 }
 
 #[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RawRun {
-    #[serde(default = "default_step")]
     pub(super) step: f64,
-    #[serde(default = "default_stop")]
     pub(super) stop: f64,
-    #[serde(default = "default_coupling")]
     pub(super) coupling: String,
-}
-
-fn default_step() -> f64 {
-    1e-3
-}
-fn default_stop() -> f64 {
-    10.0
-}
-fn default_coupling() -> String {
-    "gauss-seidel".into()
 }
 
 impl Default for RawRun {
     fn default() -> Self {
         RawRun {
-            step: default_step(),
-            stop: default_stop(),
-            coupling: default_coupling(),
+            step: 1e-3,
+            stop: 10.0,
+            coupling: "gauss-seidel".into(),
         }
     }
 }
 
 #[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RawSet {
-    #[serde(default)]
     pub(super) plant: BTreeMap<String, f64>,
-    #[serde(default)]
     pub(super) controller: BTreeMap<String, f64>,
 }
 
@@ -101,23 +80,17 @@ pub(super) struct RawVary {
 }
 
 #[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RawSampling {
-    #[serde(default = "default_method")]
     pub(super) method: String,
     pub(super) samples: Option<i64>,
-    #[serde(default)]
     pub(super) seed: u64,
-}
-
-fn default_method() -> String {
-    "grid".into()
 }
 
 impl Default for RawSampling {
     fn default() -> Self {
         RawSampling {
-            method: default_method(),
+            method: "grid".into(),
             samples: None,
             seed: 0,
         }
@@ -125,33 +98,20 @@ impl Default for RawSampling {
 }
 
 #[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub(super) struct RawMetrics {
-    #[serde(default = "default_tolerance")]
     pub(super) tolerance: f64,
-    #[serde(default = "default_band")]
     pub(super) settling_band: f64,
-    #[serde(default = "default_sliding")]
     pub(super) sliding_tolerance: f64,
     pub(super) region: Option<Vec<[f64; 2]>>,
-}
-
-fn default_tolerance() -> f64 {
-    1e-3
-}
-fn default_band() -> f64 {
-    0.02
-}
-fn default_sliding() -> f64 {
-    1e-6
 }
 
 impl Default for RawMetrics {
     fn default() -> Self {
         RawMetrics {
-            tolerance: default_tolerance(),
-            settling_band: default_band(),
-            sliding_tolerance: default_sliding(),
+            tolerance: 1e-3,
+            settling_band: 0.02,
+            sliding_tolerance: 1e-6,
             region: None,
         }
     }

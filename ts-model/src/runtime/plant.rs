@@ -48,12 +48,25 @@ pub struct PlantIntegrator {
     /// plant (often open-loop unstable) integrates as long as its state is finite, and only a
     /// non-finite state is refused; set a finite limit to stop growth earlier.
     pub max_norm: f64,
-    k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
+    work: Rk4Work,
+}
+
+/// The RK4 stages k1..k4, the stage point and the running state, allocated once per plant.
+#[derive(Debug, Clone)]
+struct Rk4Work {
+    k: [Vec<f64>; 4],
     xt: Vec<f64>,
     xw: Vec<f64>,
+}
+
+impl Rk4Work {
+    fn new(nx: usize) -> Rk4Work {
+        Rk4Work {
+            k: std::array::from_fn(|_| vec![0.0; nx]),
+            xt: vec![0.0; nx],
+            xw: vec![0.0; nx],
+        }
+    }
 }
 
 /// The right-hand side of (1), separate from the RK4 stages so both can be borrowed at once.
@@ -165,12 +178,7 @@ impl PlantIntegrator {
             x0: p.x0.clone(),
             dt: DEFAULT_DT,
             max_norm: f64::INFINITY,
-            k1: vec![0.0; nx],
-            k2: vec![0.0; nx],
-            k3: vec![0.0; nx],
-            k4: vec![0.0; nx],
-            xt: vec![0.0; nx],
-            xw: vec![0.0; nx],
+            work: Rk4Work::new(nx),
         })
     }
 
@@ -273,9 +281,10 @@ impl PlantIntegrator {
         check_finite("x", x)?;
         check_finite("u", u)?;
         self.rhs.program.vars_mut()[self.nx..self.nx + self.nu].copy_from_slice(u);
-        self.rhs.eval(x, &mut self.k1);
-        check_finite("dx (plant right-hand side)", &self.k1)?;
-        dx.copy_from_slice(&self.k1);
+        let k1 = &mut self.work.k[0];
+        self.rhs.eval(x, k1);
+        check_finite("dx (plant right-hand side)", k1)?;
+        dx.copy_from_slice(k1);
         Ok(())
     }
 
@@ -295,16 +304,13 @@ impl PlantIntegrator {
         let n = substep_count(h, self.dt)?;
         let nx = self.nx;
         self.rhs.program.vars_mut()[nx..nx + self.nu].copy_from_slice(u);
-        self.xw.copy_from_slice(x);
+        let Rk4Work {
+            k: [k1, k2, k3, k4],
+            xt,
+            xw,
+        } = &mut self.work;
+        xw.copy_from_slice(x);
         let dt = h / n as f64;
-        let (k1, k2, k3, k4, xt, xw) = (
-            &mut self.k1,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.xt,
-            &mut self.xw,
-        );
         for _ in 0..n {
             self.rhs.eval(xw, k1);
             for i in 0..nx {

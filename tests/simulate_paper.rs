@@ -46,7 +46,7 @@ fn jacobi_vs(
     model: &ts_model::TsModel,
     opts: &SimOptions,
     gains: &ts_model::design_file::ControllerGains,
-    mono_opts: &ts_model::runtime::closed_loop::SimOptions,
+    mono_opts: &ts_model::runtime::closed_loop::MonolithicOptions,
 ) -> f64 {
     assert_eq!(opts.coupling, Coupling::Jacobi);
     let co = simulate(&fmus.0, &fmus.1, opts).unwrap();
@@ -76,7 +76,7 @@ fn jacobi_vs(
 fn jacobi_vs_monolithic(
     opts: &SimOptions,
     gains: &ts_model::design_file::ControllerGains,
-    mono_opts: &ts_model::runtime::closed_loop::SimOptions,
+    mono_opts: &ts_model::runtime::closed_loop::MonolithicOptions,
 ) -> f64 {
     jacobi_vs(
         paper_fmus(),
@@ -106,7 +106,7 @@ fn jacobi_co_simulation_matches_the_monolithic_closed_loop() {
     let opts = jacobi((h, stop), &[], &[]);
     let model = ts_model::TsModel::paper();
     let gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
-    let mono = ts_model::runtime::closed_loop::SimOptions {
+    let mono = ts_model::runtime::closed_loop::MonolithicOptions {
         h,
         t_end: stop,
         ..Default::default()
@@ -132,7 +132,7 @@ fn start_values_of_every_type_reach_the_paper_fmus() {
     let model = ts_model::TsModel::paper();
     let mut gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
     gains.alpha = 20.0;
-    let mono = ts_model::runtime::closed_loop::SimOptions {
+    let mono = ts_model::runtime::closed_loop::MonolithicOptions {
         h,
         t_end: stop,
         x0: Some(vec![-0.5, 0.5]),
@@ -143,7 +143,7 @@ fn start_values_of_every_type_reach_the_paper_fmus() {
     let worst = jacobi_vs_monolithic(&opts, &gains, &mono);
     assert!(worst < 1e-12, "differ by {worst:e}");
     // Not the default run: the overrides changed the trajectory.
-    let default_mono = ts_model::runtime::closed_loop::SimOptions {
+    let default_mono = ts_model::runtime::closed_loop::MonolithicOptions {
         h,
         t_end: stop,
         ..Default::default()
@@ -280,7 +280,7 @@ fn a_three_state_two_input_model_runs_and_matches_the_monolithic_loop() {
         coupling: Coupling::Jacobi,
         ..SimOptions::default()
     };
-    let mono = ts_model::runtime::closed_loop::SimOptions {
+    let mono = ts_model::runtime::closed_loop::MonolithicOptions {
         h,
         t_end: stop,
         ..Default::default()

@@ -9,7 +9,7 @@
 
 use crate::cref::RefOc;
 use ts_model::design_file::ControllerGains;
-use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};
+use ts_model::runtime::closed_loop::{published_gains, simulate, MonolithicOptions};
 use ts_model::runtime::{Injection, ObserverController, Plant};
 use ts_model::TsModel;
 
@@ -38,7 +38,7 @@ impl Fig1 {
     pub fn record() -> Fig1 {
         let model = TsModel::paper();
         let gains = published_gains(&model).expect("paper.toml publishes (63)-(64)");
-        let opts = SimOptions::default();
+        let opts = MonolithicOptions::default();
         let tr = simulate(&model, &gains, &opts).expect("the Fig. 1 loop runs");
         let (ny, nu) = (model.ny(), model.nu());
         let steps = tr.len() - 1;

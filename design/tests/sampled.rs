@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 use ts_design::sampled::{self, radius, Coupling, SampledLoop};
 use ts_design::{design, DesignOptions, Transform};
 use ts_model::design_file::ControllerGains;
-use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};
+use ts_model::runtime::closed_loop::{published_gains, simulate, MonolithicOptions};
 use ts_model::runtime::{ObserverController, Plant};
 use ts_model::TsModel;
 
@@ -157,11 +157,11 @@ fn gauss_seidel_states(
 
 /// The monolithic closed loop of ts-model (Jacobi: the observer steps with y(t_k)).
 fn jacobi(m: &TsModel, g: &ControllerGains, h: f64, t_end: f64, c: f64) -> Run {
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         h,
         t_end,
         parameters: vec![("c".into(), c)],
-        ..SimOptions::default()
+        ..MonolithicOptions::default()
     };
     match simulate(m, g, &opts) {
         Ok(tr) => {
@@ -344,13 +344,13 @@ fn the_map_is_what_the_runtime_does() {
         eprintln!("h = {h}: Gauss-Seidel runtime vs map: {worst:.2e} (relative, {n} steps)");
         assert!(worst < 1e-8, "h = {h}: {worst}");
         // Jacobi: the monolithic closed loop.
-        let opts = SimOptions {
+        let opts = MonolithicOptions {
             h,
             t_end: n as f64 * h,
             x0: Some(x0.to_vec()),
             x_hat0: Some(x_hat0.to_vec()),
             parameters: vec![("c".into(), 0.0)],
-            ..SimOptions::default()
+            ..MonolithicOptions::default()
         };
         let run = simulate(&m, &g, &opts).unwrap();
         let got = (1..run.len())

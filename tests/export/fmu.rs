@@ -10,7 +10,7 @@ use fmi::fmi2::Fmi2Res;
 use fmi::traits::FmiImport;
 use std::path::Path;
 use std::time::{Duration, Instant};
-use ts_model::runtime::closed_loop::{simulate, SimOptions};
+use ts_model::runtime::closed_loop::{simulate, MonolithicOptions};
 
 const H: f64 = 1e-3;
 
@@ -147,7 +147,7 @@ fn paper_loop_through_the_real_binaries_equals_the_runtime_loop_and_converges() 
     let jac = co_simulate(&dir, 2, 1, 1, 10.0, true);
     let model = ts_model::TsModel::paper();
     let gains = ts_model::runtime::closed_loop::published_gains(&model).unwrap();
-    let reference = simulate(&model, &gains, &SimOptions::default()).unwrap();
+    let reference = simulate(&model, &gains, &MonolithicOptions::default()).unwrap();
     assert_eq!(jac.x.len(), reference.len());
     for k in 0..reference.len() {
         assert_eq!(jac.x[k], reference.x_at(k), "x at step {k}");
@@ -196,9 +196,9 @@ fn three_state_fmus_instantiate_initialise_and_step() {
     let model = ts_model::file::load_model(Path::new(&model_path)).unwrap();
     let file: ts_model::design_file::DesignFile =
         serde_json::from_slice(&std::fs::read(&design).unwrap()).unwrap();
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         t_end: 2.0,
-        ..SimOptions::default()
+        ..MonolithicOptions::default()
     };
     let reference = simulate(&model, &file.gains, &opts).unwrap();
     let last = reference.len() - 1;

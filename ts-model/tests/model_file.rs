@@ -1,6 +1,6 @@
 //! The model file: the paper example parses into every field; each class of error names its field.
 
-use ts_model::file::{parse_model, ModelError};
+use ts_model::file::{parse_model, ModelFileError};
 use ts_model::model::{Dominant, Objective};
 use ts_model::{TsModel, PAPER_EXAMPLE_TOML};
 
@@ -90,7 +90,7 @@ fn edit(from: &str, to: &str) -> String {
     PAPER_EXAMPLE_TOML.replacen(from, to, 1)
 }
 
-fn fails(text: &str) -> ModelError {
+fn fails(text: &str) -> ModelFileError {
     match parse_model(text, "m.toml") {
         Ok(_) => panic!("should fail:\n{text}"),
         Err(e) => e,

@@ -19,7 +19,7 @@ pub enum DataError {
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error(transparent)]
-    Model(#[from] ts_model::file::ModelError),
+    Model(#[from] ts_model::file::ModelFileError),
     #[error("{origin}: not a design file: {message}")]
     Design { origin: String, message: String },
     #[error("{origin}: design file format {got}, this tsfmu reads format {expected}")]

@@ -14,7 +14,7 @@ pub enum DataError {
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error(transparent)]
-    Model(#[from] ts_model::file::ModelError),
+    Model(#[from] ts_model::file::ModelFileError),
     #[error("model {model}: {message}")]
     Table { model: String, message: String },
 }

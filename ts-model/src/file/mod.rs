@@ -22,7 +22,7 @@ use std::path::Path;
 /// A model file that cannot be used, with the field and what is wrong.
 #[derive(Debug, thiserror::Error)]
 #[error("{file}: {field}: {message}")]
-pub struct ModelError {
+pub struct ModelFileError {
     /// The file, as given.
     pub file: String,
     /// The field, with 0-based indices (`rules[1].A`).
@@ -32,14 +32,14 @@ pub struct ModelError {
 }
 
 /// Parse and validate a model file's text; `file` names it in errors.
-pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
+pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelFileError> {
     // Errors found after parsing get the line of their field where it can be found.
     let wrap = |b: convert::Bad| {
         let message = match locate::line_of(text, &b.field) {
             Some(line) => format!("{} (line {line})", b.message),
             None => b.message,
         };
-        ModelError {
+        ModelFileError {
             file: file.into(),
             field: b.field,
             message,
@@ -53,11 +53,11 @@ pub fn parse_model(text: &str, file: &str) -> Result<TsModel, ModelError> {
 }
 
 /// Read and validate a model file.
-pub fn load_model(path: &Path) -> Result<TsModel, ModelError> {
+pub fn load_model(path: &Path) -> Result<TsModel, ModelFileError> {
     let file = path.display().to_string();
     let text =
         crate::regular_file::read_regular_to_string(path, crate::regular_file::MAX_FILE_BYTES)
-            .map_err(|e| ModelError {
+            .map_err(|e| ModelFileError {
                 file: file.clone(),
                 field: "file".into(),
                 message: e.to_string(),
@@ -66,7 +66,7 @@ pub fn load_model(path: &Path) -> Result<TsModel, ModelError> {
 }
 
 /// TOML syntax and serde errors (unknown or missing fields, wrong types), keeping the position.
-fn toml_error(e: &toml::de::Error, text: &str, file: &str) -> ModelError {
+fn toml_error(e: &toml::de::Error, text: &str, file: &str) -> ModelFileError {
     let msg = e.message().trim().to_string();
     let missing = msg
         .strip_prefix("missing field `")
@@ -80,7 +80,7 @@ fn toml_error(e: &toml::de::Error, text: &str, file: &str) -> ModelError {
         }
         None => msg,
     };
-    ModelError {
+    ModelFileError {
         file: file.into(),
         field,
         message,

@@ -10,7 +10,7 @@ use crate::TsModel;
 
 /// Options of [`simulate`]; `Default` is the paper's Fig. 1 run with a 1 ms communication step.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimOptions {
+pub struct MonolithicOptions {
     /// Communication step (zero-order hold of u and y).
     pub h: f64,
     /// End time.
@@ -31,9 +31,9 @@ pub struct SimOptions {
     pub parameters: Vec<(String, f64)>,
 }
 
-impl Default for SimOptions {
+impl Default for MonolithicOptions {
     fn default() -> Self {
-        SimOptions {
+        MonolithicOptions {
             h: 1e-3,
             t_end: 10.0,
             x0: None,
@@ -50,7 +50,7 @@ impl Default for SimOptions {
 /// Sampled trajectories; row k of `x`, `x_hat` is the state at `t[k]`, row k of `u` the input
 /// held over [t[k], t[k+1]) (the last row: the input computed at t_end).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Trajectory {
+pub struct MonolithicRun {
     /// n_x.
     pub nx: usize,
     /// n_u.
@@ -65,7 +65,7 @@ pub struct Trajectory {
     pub u: Vec<f64>,
 }
 
-impl Trajectory {
+impl MonolithicRun {
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -138,8 +138,8 @@ pub enum SimError {
 pub fn simulate(
     model: &TsModel,
     gains: &ControllerGains,
-    opts: &SimOptions,
-) -> Result<Trajectory, SimError> {
+    opts: &MonolithicOptions,
+) -> Result<MonolithicRun, SimError> {
     if !(opts.h.is_finite() && opts.h > 0.0 && opts.t_end.is_finite() && opts.t_end >= 0.0) {
         return Err(SimError::Options(format!(
             "need h > 0 and t_end >= 0, got h = {}, t_end = {}",
@@ -169,7 +169,7 @@ pub fn simulate(
     }
     let steps = super::substeps(opts.t_end, opts.h);
     let steps = if opts.t_end == 0.0 { 0 } else { steps };
-    let mut tr = Trajectory {
+    let mut tr = MonolithicRun {
         nx,
         nu,
         t: Vec::with_capacity(steps + 1),

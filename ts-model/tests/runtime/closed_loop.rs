@@ -1,17 +1,17 @@
 //! The paper's closed loop (59) + (31) + (34) under a 1 ms zero-order-hold master.
 
 use crate::common::*;
-use ts_model::runtime::closed_loop::{simulate, SimOptions, Trajectory};
+use ts_model::runtime::closed_loop::{simulate, MonolithicOptions, MonolithicRun};
 use ts_model::runtime::Injection;
 
-fn max_norm_on(tr: &Trajectory, a: f64, b: f64, f: impl Fn(usize) -> f64) -> f64 {
+fn max_norm_on(tr: &MonolithicRun, a: f64, b: f64, f: impl Fn(usize) -> f64) -> f64 {
     (0..tr.len())
         .filter(|&k| tr.t[k] >= a && tr.t[k] <= b)
         .map(f)
         .fold(0.0, f64::max)
 }
 
-fn check_converges(tr: &Trajectory, label: &str) {
+fn check_converges(tr: &MonolithicRun, label: &str) {
     let n = tr.len() - 1;
     assert!((tr.t[n] - 10.0).abs() < 1e-12);
     let x_end = norm(tr.x_at(n));
@@ -39,7 +39,7 @@ fn check_converges(tr: &Trajectory, label: &str) {
 #[test]
 fn published_gains_stabilise_the_paper_loop() {
     let model = paper();
-    let tr = simulate(&model, &published(&model), &SimOptions::default()).unwrap();
+    let tr = simulate(&model, &published(&model), &MonolithicOptions::default()).unwrap();
     assert_eq!(tr.x_at(0), &[1.0, 0.5]);
     assert_eq!(tr.x_hat_at(0), &[0.0, 0.0]);
     check_converges(&tr, "published");
@@ -50,7 +50,7 @@ fn published_gains_also_with_other_uncertainties() {
     // docs/readings.md R17: also with xi = -0.5 x2 and xi = 0.
     let model = paper();
     for c in [-0.5, 0.0] {
-        let opts = SimOptions {
+        let opts = MonolithicOptions {
             parameters: vec![("c".into(), c)],
             ..Default::default()
         };
@@ -73,7 +73,7 @@ fn designed_gains_stabilise_the_paper_loop() {
         abscissa < -0.5,
         "A_z - B_z K_z not Hurwitz on the h grid: abscissa {abscissa}"
     );
-    let tr = simulate(&model, &g, &SimOptions::default()).unwrap();
+    let tr = simulate(&model, &g, &MonolithicOptions::default()).unwrap();
     check_converges(&tr, "designed");
 }
 
@@ -84,10 +84,10 @@ fn ts_design_gains_stabilise_the_paper_loop() {
     let abscissa = frozen_closed_loop_abscissa(&model, &g);
     println!("ts-design min-gain: frozen abscissa {abscissa:.3}");
     assert!(abscissa < 0.0);
-    let tr = simulate(&model, &g, &SimOptions::default()).unwrap();
+    let tr = simulate(&model, &g, &MonolithicOptions::default()).unwrap();
     check_converges(&tr, "ts-design min-gain");
     // For comparison (not asserted): the explicit injection's offset with these smaller gains.
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         injection: Injection::Explicit,
         ..Default::default()
     };
@@ -105,7 +105,7 @@ fn unstabilising_gains_are_detected() {
     let mut g = published(&model);
     g.k = vec![vec![vec![0.0, 0.0]]; 2];
     assert!(frozen_closed_loop_abscissa(&model, &g) > 0.0);
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         t_end: 3.0,
         ..Default::default()
     };
@@ -123,7 +123,7 @@ fn explicit_injection_chatters_implicit_converges() {
     let model = paper();
     let g = published(&model);
     let run = |injection| {
-        let opts = SimOptions {
+        let opts = MonolithicOptions {
             injection,
             observer_dt: 1e-3,
             t_end: 20.0,
@@ -132,8 +132,8 @@ fn explicit_injection_chatters_implicit_converges() {
         simulate(&model, &g, &opts).unwrap()
     };
     let (imp, exp) = (run(Injection::Implicit), run(Injection::Explicit));
-    let tail_x = |tr: &Trajectory| max_norm_on(tr, 19.0, 20.0, |k| norm(tr.x_at(k)));
-    let tail_e2 = |tr: &Trajectory| {
+    let tail_x = |tr: &MonolithicRun| max_norm_on(tr, 19.0, 20.0, |k| norm(tr.x_at(k)));
+    let tail_e2 = |tr: &MonolithicRun| {
         max_norm_on(tr, 19.0, 20.0, |k| {
             (tr.x_at(k)[1] - tr.x_hat_at(k)[1]).abs()
         })
@@ -162,7 +162,7 @@ fn explicit_injection_chatters_implicit_converges() {
 #[test]
 fn trajectory_csv_has_header_and_rows() {
     let model = paper();
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         t_end: 0.01,
         ..Default::default()
     };

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
 use ts_model::design_file::ControllerGains;
-use ts_model::runtime::closed_loop::{simulate, SimOptions, Trajectory};
+use ts_model::runtime::closed_loop::{simulate, MonolithicOptions, MonolithicRun};
 use ts_model::runtime::Injection;
 
 /// Sampled reference: rows t, x1, x2, x1_hat, x2_hat, u.
@@ -106,7 +106,7 @@ fn designed_ref() -> &'static Rows {
 }
 
 /// Max deviation of x and of x_hat from the reference over all samples.
-fn errors(tr: &Trajectory, r: &Rows) -> (f64, f64) {
+fn errors(tr: &MonolithicRun, r: &Rows) -> (f64, f64) {
     assert_eq!(tr.len(), r.len(), "same sample grid");
     let (mut ex, mut exh) = (0.0f64, 0.0f64);
     for (k, row) in r.iter().enumerate() {
@@ -117,8 +117,8 @@ fn errors(tr: &Trajectory, r: &Rows) -> (f64, f64) {
     (ex, exh)
 }
 
-fn run(g: &ControllerGains, injection: Injection, dt: f64) -> Trajectory {
-    let opts = SimOptions {
+fn run(g: &ControllerGains, injection: Injection, dt: f64) -> MonolithicRun {
+    let opts = MonolithicOptions {
         injection,
         observer_dt: dt,
         ..Default::default()

@@ -5,7 +5,7 @@
 use crate::common::*;
 use ts_model::design_file::{ControllerGains, GainSource};
 use ts_model::model::normalize_memberships;
-use ts_model::runtime::closed_loop::{published_gains, simulate, SimOptions};
+use ts_model::runtime::closed_loop::{published_gains, simulate, MonolithicOptions};
 use ts_model::runtime::{ObserverController, StepError};
 use ts_model::TsModel;
 
@@ -154,10 +154,10 @@ fn psi_uses_the_clamped_weights() {
 #[test]
 fn closed_loop_outside_the_region_equals_the_clamped_one() {
     let (ma, mb) = (extrapolating(), clamped_in_file());
-    let opts = SimOptions {
+    let opts = MonolithicOptions {
         t_end: 10.0,
         x0: Some(vec![0.5, 1.8]),
-        ..SimOptions::default()
+        ..MonolithicOptions::default()
     };
     let ta = simulate(&ma, &published_gains(&ma).unwrap(), &opts).unwrap();
     let tb = simulate(&mb, &published_gains(&mb).unwrap(), &opts).unwrap();

@@ -156,7 +156,7 @@ fn non_finite_input_or_blow_up_leave_the_state() {
 /// and the Fig. 1 closed loop over 10 s at h = 1 ms.
 #[test]
 fn default_dt_meets_the_fine_reference() {
-    use ts_model::runtime::closed_loop::{simulate, SimOptions};
+    use ts_model::runtime::closed_loop::{simulate, MonolithicOptions};
     let model = paper();
     let dt = ts_model::runtime::plant::DEFAULT_DT;
     let open = |dt: f64, u: f64, c: f64| {
@@ -183,9 +183,9 @@ fn default_dt_meets_the_fine_reference() {
     }
     let gains = published(&model);
     let run = |plant_dt: f64| {
-        let opts = SimOptions {
+        let opts = MonolithicOptions {
             plant_dt,
-            ..SimOptions::default()
+            ..MonolithicOptions::default()
         };
         simulate(&model, &gains, &opts).unwrap()
     };

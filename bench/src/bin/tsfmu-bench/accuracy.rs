@@ -7,7 +7,7 @@ use crate::{Ctx, Section};
 use anyhow::{bail, Context, Result};
 use serde_json::json;
 use std::path::PathBuf;
-use ts_model::runtime::closed_loop::{simulate, SimOptions, Trajectory};
+use ts_model::runtime::closed_loop::{simulate, MonolithicOptions, MonolithicRun};
 use ts_model::runtime::observer::DEFAULT_EPS;
 use ts_model::runtime::{Injection, Plant};
 use tsfmu_bench::replay::{self, Fig1};
@@ -50,7 +50,7 @@ fn reference(ctx: &Ctx, path: &PathBuf) -> Result<Vec<[f64; 6]>> {
 }
 
 /// max |x - x_ref| and max |x_hat - x_hat_ref| over the samples.
-fn errors(tr: &Trajectory, r: &[[f64; 6]]) -> Result<(f64, f64)> {
+fn errors(tr: &MonolithicRun, r: &[[f64; 6]]) -> Result<(f64, f64)> {
     if tr.len() != r.len() {
         bail!(
             "trajectory has {} samples, the reference {}",
@@ -102,11 +102,11 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
         }
     }
     for (inj, dt, eps) in settings {
-        let opts = SimOptions {
+        let opts = MonolithicOptions {
             injection: inj,
             observer_dt: dt,
             eps,
-            ..SimOptions::default()
+            ..MonolithicOptions::default()
         };
         let (err_x, err_xhat) = match simulate(&fig.model, &fig.gains, &opts) {
             Ok(tr) => errors(&tr, &r)?,
@@ -138,9 +138,9 @@ fn plant_rows(fig: &Fig1) -> Result<Vec<(f64, f64, f64)>> {
         simulate(
             &fig.model,
             &fig.gains,
-            &SimOptions {
+            &MonolithicOptions {
                 plant_dt: pdt,
-                ..SimOptions::default()
+                ..MonolithicOptions::default()
             },
         )
     };

@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
-use ts_model::runtime::closed_loop::{simulate, SimOptions};
+use ts_model::runtime::closed_loop::{simulate, MonolithicOptions};
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, Plant};
 use tsfmu::cosim::slave::FmuSlave;
@@ -110,7 +110,7 @@ fn tsfmu_simulate(tsfmu: &Path, fmus: &Path, extra: &[&str]) -> Result<f64> {
 pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let fig = Fig1::record();
     let model = &fig.model;
-    let opts = SimOptions::default();
+    let opts = MonolithicOptions::default();
     let steps = fig.steps();
     let mut ctrl = fmu_replay::open(&a.fmus.join("controller.fmu"))?;
     let mut plant = fmu_replay::open(&a.fmus.join("plant.fmu"))?;

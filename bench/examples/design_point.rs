@@ -97,6 +97,8 @@ fn main() {
                 "margin": format!("{margin:?}"), "margin_verified": matches!(&d, Ok(d) if d.margin_verified),
                 "margin_value": d.as_ref().ok().and_then(|d| d.certificate.margin),
                 "passed": matches!(&d, Ok(d) if d.passed()), "verdict": verdict,
+                "h_max": d.as_ref().ok().and_then(|d| d.certificate.validity.as_ref())
+                    .map(|v| (v.h_max, v.h_max_jacobi)),
                 "sdps": sdps, "stages": stages, "max_rss_kb": rss})
         );
     } else {

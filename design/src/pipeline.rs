@@ -439,10 +439,7 @@ fn sampling_limits(
         k: &ctrl.k,
         dt,
     };
-    Some((
-        sampled_loop.h_max(sampled::Coupling::GaussSeidel),
-        sampled_loop.h_max(sampled::Coupling::Jacobi),
-    ))
+    Some(sampled_loop.h_max_both())
 }
 
 /// The observer conditions' data for the exported gains G1, G2 (docs/certificate.md, section 0).

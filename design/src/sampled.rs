@@ -37,6 +37,8 @@
 //! Stable at h iff its spectral radius is < 1 at every vertex. Not modelled: psi and xi (the
 //! plant is taken as A_i, B_i), the memberships' variation, the loop away from the origin.
 
+mod hqr;
+
 use crate::transform::Transform;
 use nalgebra::DMatrix;
 use ts_model::TsModel;
@@ -57,6 +59,11 @@ pub const H_MIN: f64 = 1e-5;
 pub const H_MAX: f64 = 1.0;
 /// Grid points per decade of the scan.
 pub const POINTS_PER_DECADE: usize = 200;
+/// Where the scan's eigenvalue-only radius decides alone: farther than this from 1. Nearer, the
+/// Schur decomposition of [`radius`] decides, so that a test decides as [`radius`] does unless
+/// the two eigenvalue computations differ by more than this (rounding moves a simple
+/// eigenvalue by about 1e-15 times its condition number).
+const NEAR_ONE: f64 = 1e-6;
 
 /// The sampled closed loop at the vertices: the model's rules (plant A_i, B_i), the transform
 /// (10), the exported gains G1, K_i and the observer's sub-step `dt` (`dt <= 0`: the limit of
@@ -84,44 +91,29 @@ impl SampledLoop<'_> {
     /// (`report.certificate.validity.h_max`, `h_max_jacobi`).
     ///
     /// The scan is a log grid of [`POINTS_PER_DECADE`] points per decade from [`H_MIN`] to
-    /// [`H_MAX`]; the first crossing is bisected to a relative width of 1e-9.
+    /// [`H_MAX`]; the first crossing is bisected to a relative width of 1e-9. Each test
+    /// "radius < 1" is that of [`Self::spectral_radius`] (the Schur decomposition) where the
+    /// radius is within [`NEAR_ONE`] of 1, and from the eigenvalues alone elsewhere.
     pub fn h_max(&self, coupling: Coupling) -> Option<f64> {
-        let stable = |h: f64| self.spectral_radius(h, coupling) < 1.0;
-        let decades = (H_MAX / H_MIN).log10();
-        let n = (decades * POINTS_PER_DECADE as f64).round() as usize;
-        let at = |j: usize| H_MIN * 10f64.powf(decades * j as f64 / n as f64);
-        let mut lo = 0.0;
-        for j in 0..=n {
-            let h = if j == n { H_MAX } else { at(j) };
-            if !stable(h) {
-                if j == 0 {
-                    return Some(0.0);
-                }
-                let mut hi = h;
-                while hi - lo > 1e-9 * hi {
-                    let mid = 0.5 * (lo + hi);
-                    if stable(mid) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                return Some(lo);
-            }
-            lo = h;
-        }
-        None
+        Prepared::new(self).scan(&[coupling])[0]
+    }
+
+    /// [`Self::h_max`] for Gauss-Seidel and for Jacobi from one scan: at each grid point the
+    /// plant's zero-order hold and the observer's step of a vertex are computed once for both
+    /// couplings, and the vertices after one where every coupling still scanned is unstable
+    /// are not examined. The same values as the two [`Self::h_max`] calls, to the bit.
+    pub fn h_max_both(&self) -> (Option<f64>, Option<f64>) {
+        let r = Prepared::new(self).scan(&[Coupling::GaussSeidel, Coupling::Jacobi]);
+        (r[0], r[1])
     }
 
     /// The largest spectral radius over the vertices of the one-step map at step `h` (NaN: a
     /// vertex whose eigenvalues could not be computed, which counts as not stable).
     pub fn spectral_radius(&self, h: f64, coupling: Coupling) -> f64 {
-        let (model, k) = (self.model, self.k);
-        assert_eq!(k.len(), model.s(), "one gain K_i per rule");
+        let pre = Prepared::new(self);
         let mut worst = 0.0f64;
-        for (i, rule) in model.rules.iter().enumerate() {
-            let m = self.one_step_map(&rule.a, &rule.b, &k[i], h, coupling);
-            let rho = radius(&m);
+        for i in 0..pre.terms.len() {
+            let rho = radius_of(pre.at(i, h).map(coupling));
             if rho.is_nan() {
                 return f64::NAN;
             }
@@ -141,22 +133,9 @@ impl SampledLoop<'_> {
         h: f64,
         coupling: Coupling,
     ) -> DMatrix<f64> {
-        let c = &self.model.c;
-        let (nx, nu) = (a.nrows(), b.ncols());
-        let (phi, gamma) = zoh(a, b, h);
-        let (ox, ou, oy) = self.observer_step(a, b, h);
-        let gk = &gamma * k;
-        let mut m = DMatrix::zeros(2 * nx, 2 * nx);
-        m.view_mut((0, 0), (nx, nx)).copy_from(&phi);
-        m.view_mut((0, nx), (nx, nx)).copy_from(&(-&gk));
-        let (xk_to_xhat, xhat_to_xhat) = match coupling {
-            Coupling::GaussSeidel => (&oy * c * &phi, &ox - &ou * k - &oy * c * &gk),
-            Coupling::Jacobi => (&oy * c, &ox - &ou * k),
-        };
-        debug_assert_eq!(ou.ncols(), nu);
-        m.view_mut((nx, 0), (nx, nx)).copy_from(&xk_to_xhat);
-        m.view_mut((nx, nx), (nx, nx)).copy_from(&xhat_to_xhat);
-        m
+        let fixed = Fixed::new(self);
+        let terms = fixed.terms(self, a, b);
+        StepAt::new(self, &fixed, &terms, (a, b, k), h).map(coupling)
     }
 
     /// The observer over one communication step near the origin (sliding on `C x_hat = y`):
@@ -168,61 +147,263 @@ impl SampledLoop<'_> {
         b: &DMatrix<f64>,
         h: f64,
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let (c, tr, g1, dt) = (&self.model.c, self.tr, self.g1, self.dt);
-        let (nx, nu, ny) = (a.nrows(), b.ncols(), c.nrows());
-        // G2 = T^-1 [0; I] (32).
-        let g2 = tr.t_inv.columns(nx - ny, ny).into_owned();
+        let fixed = Fixed::new(self);
+        let terms = fixed.terms(self, a, b);
+        fixed.observer_step(self, &terms, (a, b), h)
+    }
+
+    /// The limit dt -> 0 of the observer's step (module docs): `[O_x O_u O_y]`.
+    fn sliding_limit(&self, a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> DMatrix<f64> {
+        let tr = self.tr;
+        let (nx, nu, ny) = (a.nrows(), b.ncols(), self.model.c.nrows());
+        // v = T x: v2 = y at once, v1 integrates exactly with v2 = y and u held.
+        let n1 = nx - ny;
+        let ab = &tr.t * a * &tr.t_inv;
+        let tb = &tr.t * b;
+        // Continuous part on (v1, u, y): v1' = Ab11 v1 + Tb1 u + Ab12 y.
+        let mut aug = DMatrix::zeros(n1 + nu + ny, n1 + nu + ny);
+        aug.view_mut((0, 0), (n1, n1))
+            .copy_from(&(ab.view((0, 0), (n1, n1)) * h));
+        aug.view_mut((0, n1), (n1, nu))
+            .copy_from(&(tb.view((0, 0), (n1, nu)) * h));
+        aug.view_mut((0, n1 + nu), (n1, ny))
+            .copy_from(&(ab.view((0, n1), (n1, ny)) * h));
+        let e = aug.exp();
+        // v_hat+ (on v1_hat, u, y) then x_hat+ = T^-1 v_hat+; v1_hat = (T x_hat)_1.
+        let mut v_plus = DMatrix::zeros(nx, nx + nu + ny);
+        // v1+ = E11 v1 + E12 u + E13 y with v1 = T_1 x_hat.
+        let t1 = tr.t.rows(0, n1).into_owned();
+        v_plus
+            .view_mut((0, 0), (n1, nx))
+            .copy_from(&(e.view((0, 0), (n1, n1)) * &t1));
+        v_plus
+            .view_mut((0, nx), (n1, nu + ny))
+            .copy_from(&e.view((0, n1), (n1, nu + ny)));
+        // v2+ = y.
+        v_plus
+            .view_mut((n1, nx + nu), (ny, ny))
+            .copy_from(&DMatrix::identity(ny, ny));
+        &tr.t_inv * v_plus
+    }
+}
+
+/// What the observer's sub-step needs that does not depend on h or the vertex: G2 = T^-1 [0; I]
+/// (32), the sliding's projection `P = I - G2 C`, and I.
+struct Fixed {
+    g2: DMatrix<f64>,
+    p: DMatrix<f64>,
+    eye: DMatrix<f64>,
+}
+
+/// One vertex's terms of the sub-step that do not depend on h: `A - G1 C`, `P B`, `P G1`.
+struct Terms {
+    a_g1c: DMatrix<f64>,
+    pb: DMatrix<f64>,
+    pg1: DMatrix<f64>,
+}
+
+impl Fixed {
+    fn new(lp: &SampledLoop<'_>) -> Fixed {
+        let c = &lp.model.c;
+        let (nx, ny) = (c.ncols(), c.nrows());
+        let g2 = lp.tr.t_inv.columns(nx - ny, ny).into_owned();
         let eye = DMatrix::<f64>::identity(nx, nx);
+        let p = &eye - &g2 * c;
+        Fixed { g2, p, eye }
+    }
+
+    fn terms(&self, lp: &SampledLoop<'_>, a: &DMatrix<f64>, b: &DMatrix<f64>) -> Terms {
+        Terms {
+            a_g1c: a - lp.g1 * &lp.model.c,
+            pb: &self.p * b,
+            pg1: &self.p * lp.g1,
+        }
+    }
+
+    /// `(O_x, O_u, O_y)` at step h (see [`SampledLoop::observer_step`]).
+    fn observer_step(
+        &self,
+        lp: &SampledLoop<'_>,
+        terms: &Terms,
+        (a, b): (&DMatrix<f64>, &DMatrix<f64>),
+        h: f64,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (nx, nu, ny) = (a.nrows(), b.ncols(), lp.model.c.nrows());
         // The augmented map on (x, u, y): [S Su Sy; 0 I 0; 0 0 I].
         let w = nx + nu + ny;
         let mut step = DMatrix::<f64>::identity(w, w);
-        if dt > 0.0 {
-            let n = ts_model::runtime::substeps(h, dt);
+        if lp.dt > 0.0 {
+            let n = ts_model::runtime::substeps(h, lp.dt);
             let delta = h / n as f64;
-            let p = &eye - &g2 * c;
-            let s = &p * (&eye + (a - g1 * c) * delta);
-            let su = &p * b * delta;
-            let sy = &p * g1 * delta + &g2;
+            let s = &self.p * (&self.eye + &terms.a_g1c * delta);
+            let su = &terms.pb * delta;
+            let sy = &terms.pg1 * delta + &self.g2;
             step.view_mut((0, 0), (nx, nx)).copy_from(&s);
             step.view_mut((0, nx), (nx, nu)).copy_from(&su);
             step.view_mut((0, nx + nu), (nx, ny)).copy_from(&sy);
             step = power(&step, n);
         } else {
-            // v = T x: v2 = y at once, v1 integrates exactly with v2 = y and u held.
-            let n1 = nx - ny;
-            let ab = &tr.t * a * &tr.t_inv;
-            let tb = &tr.t * b;
-            // Continuous part on (v1, u, y): v1' = Ab11 v1 + Tb1 u + Ab12 y.
-            let mut aug = DMatrix::zeros(n1 + nu + ny, n1 + nu + ny);
-            aug.view_mut((0, 0), (n1, n1))
-                .copy_from(&(ab.view((0, 0), (n1, n1)) * h));
-            aug.view_mut((0, n1), (n1, nu))
-                .copy_from(&(tb.view((0, 0), (n1, nu)) * h));
-            aug.view_mut((0, n1 + nu), (n1, ny))
-                .copy_from(&(ab.view((0, n1), (n1, ny)) * h));
-            let e = aug.exp();
-            // v_hat+ (on v1_hat, u, y) then x_hat+ = T^-1 v_hat+; v1_hat = (T x_hat)_1.
-            let mut v_plus = DMatrix::zeros(nx, nx + nu + ny);
-            // v1+ = E11 v1 + E12 u + E13 y with v1 = T_1 x_hat.
-            let t1 = tr.t.rows(0, n1).into_owned();
-            v_plus
-                .view_mut((0, 0), (n1, nx))
-                .copy_from(&(e.view((0, 0), (n1, n1)) * &t1));
-            v_plus
-                .view_mut((0, nx), (n1, nu + ny))
-                .copy_from(&e.view((0, n1), (n1, nu + ny)));
-            // v2+ = y.
-            v_plus
-                .view_mut((n1, nx + nu), (ny, ny))
-                .copy_from(&DMatrix::identity(ny, ny));
-            let x_plus = &tr.t_inv * v_plus;
-            step.view_mut((0, 0), (nx, w)).copy_from(&x_plus);
+            step.view_mut((0, 0), (nx, w))
+                .copy_from(&lp.sliding_limit(a, b, h));
         }
         (
             step.view((0, 0), (nx, nx)).into_owned(),
             step.view((0, nx), (nx, nu)).into_owned(),
             step.view((0, nx + nu), (nx, ny)).into_owned(),
         )
+    }
+}
+
+/// The loop's h-independent parts, once per scan: [`Fixed`] and every vertex's [`Terms`].
+struct Prepared<'a, 'm> {
+    lp: &'a SampledLoop<'m>,
+    fixed: Fixed,
+    terms: Vec<Terms>,
+}
+
+impl<'a, 'm> Prepared<'a, 'm> {
+    fn new(lp: &'a SampledLoop<'m>) -> Self {
+        assert_eq!(lp.k.len(), lp.model.s(), "one gain K_i per rule");
+        let fixed = Fixed::new(lp);
+        let terms = lp
+            .model
+            .rules
+            .iter()
+            .map(|r| fixed.terms(lp, &r.a, &r.b))
+            .collect();
+        Prepared { lp, fixed, terms }
+    }
+
+    /// Vertex i's plant and observer over one step h.
+    fn at(&self, i: usize, h: f64) -> StepAt<'_> {
+        let rule = &self.lp.model.rules[i];
+        let abk = (&rule.a, &rule.b, &self.lp.k[i]);
+        StepAt::new(self.lp, &self.fixed, &self.terms[i], abk, h)
+    }
+
+    /// `stable[c]`: whether the loop of `couplings[c]` has spectral radius < 1 at every vertex
+    /// at step h, for the couplings with `active[c]` (the others are left false).
+    fn stable(&self, h: f64, couplings: &[Coupling], active: &[bool], stable: &mut [bool]) {
+        stable.copy_from_slice(active);
+        for i in 0..self.terms.len() {
+            if !stable.iter().any(|&s| s) {
+                return;
+            }
+            let step = self.at(i, h);
+            for (c, st) in couplings.iter().zip(stable.iter_mut()) {
+                *st = *st && step.stable(*c);
+            }
+        }
+    }
+
+    /// The log-grid scan of [`SampledLoop::h_max`] for every coupling of `couplings` at once;
+    /// each coupling's first crossing bisected on its own.
+    fn scan(&self, couplings: &[Coupling]) -> Vec<Option<f64>> {
+        let decades = (H_MAX / H_MIN).log10();
+        let n = (decades * POINTS_PER_DECADE as f64).round() as usize;
+        let at = |j: usize| H_MIN * 10f64.powf(decades * j as f64 / n as f64);
+        let mut lo = vec![0.0; couplings.len()];
+        let mut found: Vec<Option<Option<f64>>> = vec![None; couplings.len()];
+        let mut stable = vec![false; couplings.len()];
+        for j in 0..=n {
+            let active: Vec<bool> = found.iter().map(Option::is_none).collect();
+            if !active.contains(&true) {
+                break;
+            }
+            let h = if j == n { H_MAX } else { at(j) };
+            self.stable(h, couplings, &active, &mut stable);
+            for (c, coupling) in couplings.iter().enumerate() {
+                if !active[c] {
+                    continue;
+                }
+                if stable[c] {
+                    lo[c] = h;
+                } else if j == 0 {
+                    found[c] = Some(Some(0.0));
+                } else {
+                    found[c] = Some(Some(self.bisect(lo[c], h, *coupling)));
+                }
+            }
+        }
+        found.into_iter().map(Option::flatten).collect()
+    }
+
+    /// The crossing between the stable `lo` and the unstable `hi`, to a relative width of 1e-9.
+    fn bisect(&self, mut lo: f64, mut hi: f64, coupling: Coupling) -> f64 {
+        let mut stable = [false];
+        while hi - lo > 1e-9 * hi {
+            let mid = 0.5 * (lo + hi);
+            self.stable(mid, &[coupling], &[true], &mut stable);
+            if stable[0] {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
+
+/// One vertex's plant (zero-order hold) and observer over one step h, shared by both couplings.
+struct StepAt<'a> {
+    c: &'a DMatrix<f64>,
+    k: &'a DMatrix<f64>,
+    phi: DMatrix<f64>,
+    gk: DMatrix<f64>,
+    ox: DMatrix<f64>,
+    ou: DMatrix<f64>,
+    oy: DMatrix<f64>,
+}
+
+impl<'a> StepAt<'a> {
+    fn new(
+        lp: &SampledLoop<'a>,
+        fixed: &Fixed,
+        terms: &Terms,
+        (a, b, k): (&DMatrix<f64>, &DMatrix<f64>, &'a DMatrix<f64>),
+        h: f64,
+    ) -> Self {
+        let (phi, gamma) = zoh(a, b, h);
+        let (ox, ou, oy) = fixed.observer_step(lp, terms, (a, b), h);
+        let gk = &gamma * k;
+        StepAt {
+            c: &lp.model.c,
+            k,
+            phi,
+            gk,
+            ox,
+            ou,
+            oy,
+        }
+    }
+
+    /// Whether the map of `coupling` has spectral radius < 1: from its eigenvalues alone
+    /// ([`hqr::radius_in_place`]), and where that radius is within [`NEAR_ONE`] of 1 or fails,
+    /// from the Schur decomposition of [`radius`] (NaN, not computed: not stable).
+    fn stable(&self, coupling: Coupling) -> bool {
+        let mut m = self.map(coupling);
+        let n = m.nrows();
+        match hqr::radius_in_place(m.as_mut_slice(), n) {
+            Some(r) if (r - 1.0).abs() > NEAR_ONE => r < 1.0,
+            _ => radius_of(self.map(coupling)) < 1.0,
+        }
+    }
+
+    /// The one-step map of `(x, x_hat)` (module docs) for `coupling`.
+    fn map(&self, coupling: Coupling) -> DMatrix<f64> {
+        let (c, k, phi, gk) = (self.c, self.k, &self.phi, &self.gk);
+        let (ox, ou, oy) = (&self.ox, &self.ou, &self.oy);
+        let nx = phi.nrows();
+        let mut m = DMatrix::zeros(2 * nx, 2 * nx);
+        m.view_mut((0, 0), (nx, nx)).copy_from(phi);
+        m.view_mut((0, nx), (nx, nx)).copy_from(&(-gk));
+        let (xk_to_xhat, xhat_to_xhat) = match coupling {
+            Coupling::GaussSeidel => (oy * c * phi, ox - ou * k - oy * c * gk),
+            Coupling::Jacobi => (oy * c, ox - ou * k),
+        };
+        m.view_mut((nx, 0), (nx, nx)).copy_from(&xk_to_xhat);
+        m.view_mut((nx, nx), (nx, nx)).copy_from(&xhat_to_xhat);
+        m
     }
 }
 
@@ -257,10 +438,15 @@ fn power(m: &DMatrix<f64>, mut n: usize) -> DMatrix<f64> {
 
 /// Spectral radius (NaN if the Schur decomposition does not converge or the map is not finite).
 pub fn radius(m: &DMatrix<f64>) -> f64 {
+    radius_of(m.clone())
+}
+
+/// [`radius`] of a map that is not needed afterwards (the Schur decomposition consumes it).
+fn radius_of(m: DMatrix<f64>) -> f64 {
     if m.iter().any(|v| !v.is_finite()) {
         return f64::NAN;
     }
-    match m.clone().try_schur(1e-15, 100_000) {
+    match m.try_schur(1e-15, 100_000) {
         Some(s) => s
             .complex_eigenvalues()
             .iter()

@@ -189,9 +189,24 @@ impl<'m> Sampler<'m> {
         let mut td = DMatrix::zeros(nx, nx);
         let mut v = DMatrix::zeros(nx, nx);
         let mut k25 = [0.0f64; 4];
+        let mut last_h: Vec<f64> = Vec::new();
         for p in 0..grid.total {
             grid.point(p, &mut self.env[..nx]);
             self.schedule(false);
+            // A_z, so every block's norm, is a function of the memberships: a point with the
+            // same memberships, bit for bit, as the last one computed adds nothing to the
+            // maxima (when z depends on a later axis than the first, which varies fastest,
+            // runs of consecutive points share them).
+            let same = self.h.len() == last_h.len()
+                && self
+                    .h
+                    .iter()
+                    .zip(&last_h)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            if same {
+                continue;
+            }
+            last_h.clone_from(&self.h);
             d.copy_from(&self.az);
             d -= &dom.a;
             tr.t.mul_to(&d, &mut td);
@@ -290,5 +305,38 @@ impl<'m> Sampler<'m> {
             }
         }
         Ok((grid.total, [k1, k6, k7, k8]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Grid, Sampler};
+    use crate::transform::{DominantModel, Transform};
+    use ts_model::synthetic::{model, Memberships};
+
+    /// k2..k5 over a grid whose consecutive points share their memberships (z = x_4, the
+    /// last axis) equal, to the bit, the maxima of the grid's points taken one at a time.
+    #[test]
+    fn k25_skips_only_points_that_repeat_the_memberships() {
+        let m = model(4, 1, 3, 5, Memberships::Sinusoidal);
+        let tr = Transform::new(&m.c, &m.r).unwrap();
+        let dom = DominantModel::new(&m, &tr).unwrap();
+        let ranges = m.region.as_ref().unwrap().x.clone();
+        let grid = Grid::new(&ranges, 5, 10_000);
+        assert_eq!(grid.total, 625);
+        let mut sampler = Sampler::new(&m).unwrap();
+        let all = sampler.k25(&tr, &dom, &grid).unwrap();
+        let mut one_by_one = [0.0f64; 4];
+        let mut x = vec![0.0; 4];
+        for p in 0..grid.total {
+            grid.point(p, &mut x);
+            let point: Vec<[f64; 2]> = x.iter().map(|&v| [v, v]).collect();
+            let k = sampler.k25(&tr, &dom, &Grid::new(&point, 2, 16)).unwrap();
+            for (acc, v) in one_by_one.iter_mut().zip(k) {
+                *acc = acc.max(v);
+            }
+        }
+        assert!(all.iter().all(|v| *v > 0.0), "{all:?}");
+        assert_eq!(all.map(f64::to_bits), one_by_one.map(f64::to_bits));
     }
 }

@@ -421,3 +421,92 @@ fn designed_gains_vertex_bound_is_conservative() {
         }
     }
 }
+
+/// The scan as it was written before [`SampledLoop::h_max_both`]: per coupling, the log grid of
+/// `sampled::POINTS_PER_DECADE` per decade, every vertex's map from `one_step_map` and its
+/// radius, the first crossing bisected to 1e-9.
+fn reference_scan(lp: &SampledLoop<'_>, coupling: Coupling) -> Option<f64> {
+    let stable = |h: f64| {
+        let mut worst = 0.0f64;
+        for (rule, k) in lp.model.rules.iter().zip(lp.k) {
+            let rho = radius(&lp.one_step_map(&rule.a, &rule.b, k, h, coupling));
+            if rho.is_nan() {
+                return false;
+            }
+            worst = worst.max(rho);
+        }
+        worst < 1.0
+    };
+    let decades = (sampled::H_MAX / sampled::H_MIN).log10();
+    let n = (decades * sampled::POINTS_PER_DECADE as f64).round() as usize;
+    let mut lo = 0.0;
+    for j in 0..=n {
+        let h = if j == n {
+            sampled::H_MAX
+        } else {
+            sampled::H_MIN * 10f64.powf(decades * j as f64 / n as f64)
+        };
+        if !stable(h) {
+            if j == 0 {
+                return Some(0.0);
+            }
+            let mut hi = h;
+            while hi - lo > 1e-9 * hi {
+                let mid = 0.5 * (lo + hi);
+                if stable(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return Some(lo);
+        }
+        lo = h;
+    }
+    None
+}
+
+/// One scan for both couplings gives, to the bit, what the per-coupling scan over every
+/// vertex's map gives: the paper's two gain sets, K = 0 (Some(0)), three_state's design, and a
+/// synthetic 3-rule model (stable on the whole grid: None).
+#[test]
+fn one_scan_for_both_couplings_is_the_per_coupling_scan() {
+    let bits = |h: Option<f64>| h.map(f64::to_bits);
+    let check = |lp: &SampledLoop<'_>, what: &str| {
+        let (gs, ja) = lp.h_max_both();
+        let want = (
+            reference_scan(lp, Coupling::GaussSeidel),
+            reference_scan(lp, Coupling::Jacobi),
+        );
+        eprintln!("{what}: h_max {gs:?}, Jacobi {ja:?}");
+        assert_eq!((bits(gs), bits(ja)), (bits(want.0), bits(want.1)), "{what}");
+        assert_eq!(bits(lp.h_max(Coupling::GaussSeidel)), bits(gs), "{what}");
+        assert_eq!(bits(lp.h_max(Coupling::Jacobi)), bits(ja), "{what}");
+        (gs, ja)
+    };
+    let m = TsModel::paper();
+    let tr = transform(&m);
+    for (name, g) in paper_gain_sets() {
+        let (g1, k) = gains(&g);
+        let (gs, ja) = check(&sampled_loop(&m, &tr, &g1, &k, DT), name);
+        assert!(gs.unwrap() > 0.0 && ja.unwrap() > 0.0, "{name}");
+        let zero: Vec<DMatrix<f64>> = k.iter().map(|k| k * 0.0).collect();
+        let (gs0, _) = check(&sampled_loop(&m, &tr, &g1, &zero, DT), "K = 0");
+        assert_eq!(gs0, Some(0.0));
+    }
+    let text = include_str!("../../examples/three_state.toml");
+    let m3 = ts_model::file::parse_model(text, "examples/three_state.toml").unwrap();
+    let d3 = design(&m3, &DesignOptions::default()).unwrap();
+    let (g1, k) = gains(&d3.file.gains);
+    check(
+        &sampled_loop(&m3, &d3.transform, &g1, &k, DT),
+        "three_state",
+    );
+    let ms = ts_model::synthetic::model(3, 1, 3, 7, ts_model::synthetic::Memberships::Sinusoidal);
+    let ds = design(&ms, &DesignOptions::default()).unwrap();
+    let (g1, k) = gains(&ds.file.gains);
+    check(
+        &sampled_loop(&ms, &ds.transform, &g1, &k, DT),
+        "synthetic 3 1 3",
+    );
+}

@@ -93,7 +93,7 @@ impl SampledLoop<'_> {
     /// The scan is a log grid of [`POINTS_PER_DECADE`] points per decade from [`H_MIN`] to
     /// [`H_MAX`]; the first crossing is bisected to a relative width of 1e-9. Each test
     /// "radius < 1" is that of [`Self::spectral_radius`] (the Schur decomposition) where the
-    /// radius is within [`NEAR_ONE`] of 1, and from the eigenvalues alone elsewhere.
+    /// radius is within 1e-6 of 1, and from the eigenvalues alone elsewhere.
     pub fn h_max(&self, coupling: Coupling) -> Option<f64> {
         Prepared::new(self).scan(&[coupling])[0]
     }

@@ -37,7 +37,6 @@
 //! Stable at h iff its spectral radius is < 1 at every vertex. Not modelled: psi and xi (the
 //! plant is taken as A_i, B_i), the memberships' variation, the loop away from the origin.
 
-mod hqr;
 
 use crate::transform::Transform;
 use nalgebra::DMatrix;
@@ -59,12 +58,6 @@ pub const H_MIN: f64 = 1e-5;
 pub const H_MAX: f64 = 1.0;
 /// Grid points per decade of the scan.
 pub const POINTS_PER_DECADE: usize = 200;
-/// Where the scan's eigenvalue-only radius decides alone: farther than this from 1. Nearer, the
-/// Schur decomposition of [`radius`] decides, so that a test decides as [`radius`] does unless
-/// the two eigenvalue computations differ by more than this (rounding moves a simple
-/// eigenvalue by about 1e-15 times its condition number).
-const NEAR_ONE: f64 = 1e-6;
-
 /// The sampled closed loop at the vertices: the model's rules (plant A_i, B_i), the transform
 /// (10), the exported gains G1, K_i and the observer's sub-step `dt` (`dt <= 0`: the limit of
 /// small sub-steps; design.json uses the controller FMU's default sub-step
@@ -92,8 +85,7 @@ impl SampledLoop<'_> {
     ///
     /// The scan is a log grid of [`POINTS_PER_DECADE`] points per decade from [`H_MIN`] to
     /// [`H_MAX`]; the first crossing is bisected to a relative width of 1e-9. Each test
-    /// "radius < 1" is that of [`Self::spectral_radius`] (the Schur decomposition) where the
-    /// radius is within 1e-6 of 1, and from the eigenvalues alone elsewhere.
+    /// "radius < 1" is that of [`Self::spectral_radius`] (the Schur decomposition).
     pub fn h_max(&self, coupling: Coupling) -> Option<f64> {
         Prepared::new(self).scan(&[coupling])[0]
     }
@@ -377,16 +369,10 @@ impl<'a> StepAt<'a> {
         }
     }
 
-    /// Whether the map of `coupling` has spectral radius < 1: from its eigenvalues alone
-    /// ([`hqr::radius_in_place`]), and where that radius is within [`NEAR_ONE`] of 1 or fails,
-    /// from the Schur decomposition of [`radius`] (NaN, not computed: not stable).
+    /// Whether the map of `coupling` has spectral radius < 1 ([`radius`]; NaN, not computed:
+    /// not stable).
     fn stable(&self, coupling: Coupling) -> bool {
-        let mut m = self.map(coupling);
-        let n = m.nrows();
-        match hqr::radius_in_place(m.as_mut_slice(), n) {
-            Some(r) if (r - 1.0).abs() > NEAR_ONE => r < 1.0,
-            _ => radius_of(self.map(coupling)) < 1.0,
-        }
+        radius_of(self.map(coupling)) < 1.0
     }
 
     /// The one-step map of `(x, x_hat)` (module docs) for `coupling`.

@@ -37,7 +37,6 @@
 //! Stable at h iff its spectral radius is < 1 at every vertex. Not modelled: psi and xi (the
 //! plant is taken as A_i, B_i), the memberships' variation, the loop away from the origin.
 
-
 use crate::transform::Transform;
 use nalgebra::DMatrix;
 use ts_model::TsModel;

@@ -5,7 +5,7 @@
 //! (bench/python/conic_solve.py solves the same file); `--json` prints one JSON line (used by
 //! bench/python/scale_bench.py), else a readable profile.
 use serde_json::json;
-use ts_design::controller::{self, Mode};
+use ts_design::controller::{self, ControllerTask};
 use ts_design::MarginSolve;
 use ts_model::synthetic::{model, Memberships};
 
@@ -85,7 +85,7 @@ fn main() {
         if let Some(path) = &conic {
             let p =
                 ts_design::controller_problem(&m, &d.transform, d.lambda, d.bounds.used.k8, &opts);
-            let b = controller::build(&p, &Mode::Synthesize(m.design.objective));
+            let b = controller::build(&p, &ControllerTask::Synthesize(m.design.objective));
             std::fs::write(path, b.sdp.conic_json().to_string()).expect("writing the conic file");
         }
     }

@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use ts_design::controller::{self, Mode};
+use ts_design::controller::{self, ControllerTask};
 use ts_design::{design, observer, BoundsChoice, DesignOptions};
 use ts_model::model::Objective;
 use ts_model::synthetic::random_model;
@@ -27,7 +27,7 @@ fn paper(c: &mut Criterion) {
     g.bench_function("lmis (47) + (55)-(58) min-gain", |b| {
         b.iter(|| {
             let o = observer::solve(&d.observer_data);
-            let c = controller::solve(&problem, &Mode::Synthesize(Objective::MinGain));
+            let c = controller::solve(&problem, &ControllerTask::Synthesize(Objective::MinGain));
             assert!(o.passed && c.passed);
         })
     });

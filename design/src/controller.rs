@@ -53,7 +53,7 @@ pub struct ControllerProblem {
 
 /// Synthesise gains with an objective, or verify given ones.
 #[derive(Debug, Clone)]
-pub enum Mode {
+pub enum ControllerTask {
     Synthesize(Objective),
     /// Find H, mu certifying these K_l (S_l = K_l H).
     Verify(Vec<DMatrix<f64>>),
@@ -209,29 +209,31 @@ pub struct Built {
     notes: Vec<String>,
 }
 
-/// Build (55)-(58) for `mode` without solving it.
-pub fn build(p: &ControllerProblem, mode: &Mode) -> Built {
+/// Build (55)-(58) for `task` without solving it.
+pub fn build(p: &ControllerProblem, task: &ControllerTask) -> Built {
     let n = p.t.nrows();
     let nu = p.rules[0].1.ncols();
     let ns = p.rules.len();
     let mut sdp = Sdp::new();
     let h = sdp.symmetric(n);
     let mu = sdp.scalar();
-    let (s, objective) = match mode {
-        Mode::Synthesize(o) => (
+    let (s, objective) = match task {
+        ControllerTask::Synthesize(o) => (
             (0..ns).map(|_| sdp.matrix(nu, n)).collect::<Vec<_>>(),
             Some(*o),
         ),
-        Mode::Verify(k) | Mode::VerifyMaxMargin(k, _) => {
+        ControllerTask::Verify(k) | ControllerTask::VerifyMaxMargin(k, _) => {
             (k.iter().map(|kl| h.lmul(kl)).collect(), None)
         }
     };
-    let margin = match (objective, mode) {
-        (Some(Objective::MaxMargin), _) | (_, Mode::VerifyMaxMargin(..)) => Some(sdp.scalar()),
+    let margin = match (objective, task) {
+        (Some(Objective::MaxMargin), _) | (_, ControllerTask::VerifyMaxMargin(..)) => {
+            Some(sdp.scalar())
+        }
         _ => None,
     };
     add_conditions_55(p, &mut sdp, &h, &mu, &s, margin.as_ref());
-    let notes = add_objective(&mut sdp, mode, objective, &h, &s, margin.as_ref());
+    let notes = add_objective(&mut sdp, task, objective, &h, &s, margin.as_ref());
     Built {
         sdp,
         h,
@@ -243,10 +245,10 @@ pub fn build(p: &ControllerProblem, mode: &Mode) -> Built {
     }
 }
 
-/// The objective of `mode` and its normalisation; returns the note that names it.
+/// The objective of `task` and its normalisation; returns the note that names it.
 fn add_objective(
     sdp: &mut Sdp,
-    mode: &Mode,
+    task: &ControllerTask,
     objective: Option<Objective>,
     h: &Affine,
     s: &[Affine],
@@ -255,7 +257,7 @@ fn add_objective(
     let n = h.nrows();
     let one = |c: f64| Affine::constant(DMatrix::from_element(1, 1, c));
     let mut notes = Vec::new();
-    match (objective, mode) {
+    match (objective, task) {
         (Some(Objective::MinGain), _) => {
             // [[H, S_l'], [S_l, t I]] >= 0 and H >= I give K_l K_l' <= K_l H K_l' <= t I.
             let t = sdp.scalar();
@@ -287,7 +289,7 @@ fn add_objective(
         (Some(Objective::Feasibility), _) => {
             notes.push("objective feasibility: no objective, margin delta".into())
         }
-        (None, Mode::VerifyMaxMargin(_, hb)) => {
+        (None, ControllerTask::VerifyMaxMargin(_, hb)) => {
             let d = margin.expect("margin variable");
             sdp.nsd(
                 "verify-margin H <= h I",
@@ -310,15 +312,15 @@ const MAX_MARGIN_H: f64 = 100.0;
 const MARGIN_CAP: f64 = 1e3;
 
 /// Build and solve (55)-(58); re-check with nalgebra.
-pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
-    let built = build(p, mode);
+pub fn solve(p: &ControllerProblem, task: &ControllerTask) -> ControllerResult {
+    let built = build(p, task);
     let sol = built.sdp.solve();
     let objective = built.objective;
     let mut res = ControllerResult {
-        mode: match mode {
-            Mode::Synthesize(o) => format!("synthesize {}", objective_name(*o)),
-            Mode::Verify(_) => "verify".into(),
-            Mode::VerifyMaxMargin(..) => "verify max-margin".into(),
+        mode: match task {
+            ControllerTask::Synthesize(o) => format!("synthesize {}", objective_name(*o)),
+            ControllerTask::Verify(_) => "verify".into(),
+            ControllerTask::VerifyMaxMargin(..) => "verify max-margin".into(),
         },
         objective,
         lambda: p.lambda,
@@ -343,23 +345,23 @@ pub fn solve(p: &ControllerProblem, mode: &Mode) -> ControllerResult {
         res.notes.extend(necessary_conditions(p));
         return res;
     }
-    extract_gains(p, mode, &built, &sol, &mut res);
+    extract_gains(p, task, &built, &sol, &mut res);
     res
 }
 
 /// H, mu, K_l = S_l H^-1 from the solution, and the nalgebra re-check of every condition.
 fn extract_gains(
     p: &ControllerProblem,
-    mode: &Mode,
+    task: &ControllerTask,
     built: &Built,
     sol: &SdpSolution,
     res: &mut ControllerResult,
 ) {
     let hv = sol.value(&built.h);
     let muv = sol.scalar(&built.mu);
-    let k: Vec<DMatrix<f64>> = match mode {
-        Mode::Verify(k) | Mode::VerifyMaxMargin(k, _) => k.clone(),
-        Mode::Synthesize(_) => {
+    let k: Vec<DMatrix<f64>> = match task {
+        ControllerTask::Verify(k) | ControllerTask::VerifyMaxMargin(k, _) => k.clone(),
+        ControllerTask::Synthesize(_) => {
             let Some(h_inv) = hv.clone().try_inverse() else {
                 res.notes.push("the returned H is singular".into());
                 return;

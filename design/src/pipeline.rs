@@ -2,7 +2,7 @@
 //! controller, published gains, the gain sets, failures, certificate, assembly.
 
 use crate::bounds::{self, BoundsChoice, BoundsReport};
-use crate::controller::{self, ControllerProblem, ControllerResult, Mode};
+use crate::controller::{self, ControllerProblem, ControllerResult, ControllerTask};
 use crate::failures::{bound_failures, collect_failures, infeasible_reason, observer_failures};
 use crate::linalg::{self, to_rows};
 use crate::observer::{self, ObserverData, ObserverGains, ObserverResult, Reading};
@@ -287,11 +287,11 @@ fn published_observer_gains(
 /// (55)-(58) with the objective; when the objective's normalisation (H >= I, H <= 100 I) is
 /// what is infeasible, the feasibility problem instead (with a note).
 fn solve_controller(problem: &ControllerProblem, objective: Objective) -> ControllerResult {
-    let ctrl = controller::solve(problem, &Mode::Synthesize(objective));
+    let ctrl = controller::solve(problem, &ControllerTask::Synthesize(objective));
     if ctrl.status.has_solution() || objective == Objective::Feasibility {
         return ctrl;
     }
-    let mut feas = controller::solve(problem, &Mode::Synthesize(Objective::Feasibility));
+    let mut feas = controller::solve(problem, &ControllerTask::Synthesize(Objective::Feasibility));
     if !feas.status.has_solution() {
         return ctrl;
     }
@@ -313,7 +313,10 @@ fn verify_published(
         return Ok(None);
     }
     let p = published_k(model)?;
-    Ok(Some(controller::solve(problem, &Mode::Verify(p.k.clone()))))
+    Ok(Some(controller::solve(
+        problem,
+        &ControllerTask::Verify(p.k.clone()),
+    )))
 }
 
 /// The published gains, with one K_l of the right shape per rule.
@@ -417,7 +420,10 @@ fn verify_margin(
 ) -> Option<ControllerResult> {
     let h = exported.h.as_ref().filter(|_| exported.passed)?;
     let hb = linalg::norm2(h).max(1.0);
-    let v = controller::solve(problem, &Mode::VerifyMaxMargin(exported.k.clone(), hb));
+    let v = controller::solve(
+        problem,
+        &ControllerTask::VerifyMaxMargin(exported.k.clone(), hb),
+    );
     v.passed.then_some(v)
 }
 

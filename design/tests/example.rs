@@ -5,7 +5,7 @@ mod common;
 
 use common::{paper_model, POINTS, X2_RANGE};
 use nalgebra::DMatrix;
-use ts_design::controller::{self, Block22, ControllerProblem, Mode};
+use ts_design::controller::{self, Block22, ControllerProblem, ControllerTask};
 use ts_design::linalg::{mat, max_real_eig};
 use ts_design::observer::ObserverData;
 use ts_design::{design, observer, BoundsChoice, DesignError, DesignOptions, Transform};
@@ -273,13 +273,13 @@ fn published_gains_verify_at_lambda_10_not_at_small_lambda() {
         block22: Block22::Corrected,
     };
     let k = m.published.as_ref().unwrap().k.clone();
-    let small = controller::solve(&problem(0.1), &Mode::Verify(k.clone()));
+    let small = controller::solve(&problem(0.1), &ControllerTask::Verify(k.clone()));
     assert!(
         !small.passed,
         "lambda = 0.1 should not certify the published K"
     );
     assert!(!small.status.has_solution());
-    assert!(controller::solve(&problem(10.0), &Mode::Verify(k)).passed);
+    assert!(controller::solve(&problem(10.0), &ControllerTask::Verify(k)).passed);
 }
 
 #[test]
@@ -295,8 +295,8 @@ fn printed_sign_of_block_22_is_infeasible() {
         block22: Block22::Printed,
     };
     for mode in [
-        Mode::Synthesize(Objective::Feasibility),
-        Mode::Verify(m.published.as_ref().unwrap().k.clone()),
+        ControllerTask::Synthesize(Objective::Feasibility),
+        ControllerTask::Verify(m.published.as_ref().unwrap().k.clone()),
     ] {
         let r = controller::solve(&p, &mode);
         assert!(r.status.is_infeasible(), "{:?}", r.status);

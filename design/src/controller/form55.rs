@@ -195,7 +195,7 @@ fn add_conditions(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{add_objective, recheck_gains, Mode};
+    use super::super::{add_objective, recheck_gains, ControllerTask};
     use super::*;
     use crate::linalg::mat;
     use ts_model::model::Objective;
@@ -227,7 +227,14 @@ mod tests {
             let s: Vec<Affine> = (0..3).map(|_| sdp.matrix(1, 2)).collect();
             add_conditions(&p, &mut sdp, (&h, &mu, &s), None, reduce);
             let o = Objective::MinGain;
-            add_objective(&mut sdp, &Mode::Synthesize(o), Some(o), &h, &s, None);
+            add_objective(
+                &mut sdp,
+                &ControllerTask::Synthesize(o),
+                Some(o),
+                &h,
+                &s,
+                None,
+            );
             let side = if reduce { 4 } else { 6 };
             assert_eq!(
                 sdp.size().psd.iter().filter(|d| **d == side).count(),

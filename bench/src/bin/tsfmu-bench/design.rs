@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
-use ts_design::controller::{self, Block22, ControllerProblem, Mode};
+use ts_design::controller::{self, Block22, ControllerProblem, ControllerTask};
 use ts_design::{design, observer, DesignOptions};
 use ts_model::model::Objective;
 use ts_model::TsModel;
@@ -50,7 +50,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     };
     let lmis = || {
         let o = observer::solve(&d.observer_data);
-        let c = controller::solve(&problem, &Mode::Synthesize(Objective::MinGain));
+        let c = controller::solve(&problem, &ControllerTask::Synthesize(Objective::MinGain));
         assert!(o.passed && c.passed);
     };
     let tmp = ctx.out.join("design-tmp");

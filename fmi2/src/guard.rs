@@ -2,12 +2,12 @@
 
 use crate::fail::{panic_text, CallResult};
 use crate::host::Host;
-use crate::instance::{Instance, InstanceState};
+use crate::instance::InstanceState;
 use crate::mode::Mode;
+use crate::registry::{Entry, Instance};
 use crate::status::Status;
 use crate::{sys, Model};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::TryLockError;
 
 /// Runs `f` on the instance behind `c` if `c` is a live instance of `M` and its state is in
 /// `allowed`; logs failures as "<func>: <message>"; a panic makes the instance Fatal. A call
@@ -20,26 +20,18 @@ pub(crate) fn call<M: Model>(
     f: impl FnOnce(&Host, &mut InstanceState<M>) -> CallResult,
 ) -> sys::fmi2Status {
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let Some(inst) = Instance::<M>::lookup(c) else {
-            return Status::Error; // no instance, so no logger to tell
-        };
-        let host = &inst.host;
-        let mut guard = match inst.state.try_lock() {
-            Ok(g) => g,
-            Err(TryLockError::Poisoned(p)) => {
-                let mut g = p.into_inner();
-                g.mode = Mode::Fatal;
-                g
-            }
-            Err(TryLockError::WouldBlock) => {
-                host.log(
+        let mut owned = match Instance::<M>::enter(c) {
+            Some(Entry::Owner(o)) => o,
+            Some(Entry::Busy(guest)) => {
+                guest.host().log(
                     Status::Error,
                     &format!("{func}: called while another call on this instance is running"),
                 );
                 return Status::Error;
             }
+            None => return Status::Error, // no instance, so no logger to tell
         };
-        let state = &mut *guard;
+        let (host, state) = owned.parts();
         if state.mode.bit() & allowed == 0 {
             let why = if state.mode == Mode::Fatal {
                 " (an earlier call panicked; only fmi2FreeInstance is allowed)"

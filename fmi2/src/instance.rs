@@ -1,19 +1,14 @@
-//! One FMU instance: the host side ([`Host`]), the model with its values and clock
-//! ([`InstanceState`]), and the registry of live instances that turns a component pointer back
-//! into an instance without reading through it.
+//! One FMU instance's state: the model with its values and clock ([`InstanceState`]); the
+//! registry of live instances is `registry.rs`.
 
 use crate::clock::Clock;
 use crate::fail::{model_failed, Fail};
 use crate::fmustate::Snapshot;
-use crate::host::Host;
 use crate::mode::Mode;
 use crate::values::Values;
-use crate::{sys, Model};
+use crate::Model;
 use model_description::{Causality, Kind, ScalarVariable};
-use std::any::Any;
-use std::collections::{BTreeMap, HashSet};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex, RwLock};
+use std::collections::HashSet;
 
 /// What a setter needs to know about one variable.
 pub(crate) struct VarMeta {
@@ -211,87 +206,6 @@ impl<M> Drop for InstanceState<M> {
             // from the set when freed, so each is freed exactly once.
             drop(unsafe { Box::from_raw(p as *mut Snapshot) });
         }
-    }
-}
-
-/// One instance as the registry holds it.
-pub(crate) struct Instance<M> {
-    pub host: Host,
-    pub state: Mutex<InstanceState<M>>,
-}
-
-type Live = BTreeMap<usize, Arc<dyn Any + Send + Sync>>;
-
-/// The live instances of every model in this process, by handle. The one process-wide mutable
-/// value of the layer (no model state is in it): it is what lets every call on a freed, foreign
-/// or never-issued component be refused without reading through the pointer. Split into shards
-/// by handle, each on its own cache line, so that threads calling their own instances (a sweep:
-/// one plant and one controller per thread) do not contend on one lock word.
-static LIVE: [Shard; SHARDS] = [const { Shard(RwLock::new(BTreeMap::new())) }; SHARDS];
-
-const SHARDS: usize = 16;
-
-#[repr(align(128))]
-struct Shard(RwLock<Live>);
-
-/// Handles are counted up from a base no user-space pointer can have, so a stale or foreign
-/// pointer never equals a live handle (and a freed handle is never issued again).
-#[cfg(target_pointer_width = "64")]
-const HANDLE_BASE: usize = 0xF5F0_0000_0000_0000;
-#[cfg(not(target_pointer_width = "64"))]
-const HANDLE_BASE: usize = 0xF000_0000;
-static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(0);
-
-/// The shard of `handle` (handles step by 16, so consecutive instances use different shards).
-fn shard(handle: usize) -> &'static RwLock<Live> {
-    &LIVE[(handle >> 4) % SHARDS].0
-}
-
-fn live(handle: usize) -> std::sync::RwLockReadGuard<'static, Live> {
-    // A panic never happens while the registry is locked; a poisoned lock is still consistent.
-    shard(handle).read().unwrap_or_else(|p| p.into_inner())
-}
-
-fn live_mut(handle: usize) -> std::sync::RwLockWriteGuard<'static, Live> {
-    shard(handle).write().unwrap_or_else(|p| p.into_inner())
-}
-
-impl<M: Model> Instance<M> {
-    /// Registers a new instance; its handle is the fmi2Component the host gets.
-    pub fn register(host: Host, state: InstanceState<M>) -> sys::fmi2Component {
-        let inst: Arc<dyn Any + Send + Sync> = Arc::new(Instance {
-            host,
-            state: Mutex::new(state),
-        });
-        let handle = HANDLE_BASE + 16 * (1 + NEXT_HANDLE.fetch_add(1, Ordering::Relaxed));
-        live_mut(handle).insert(handle, inst);
-        handle as sys::fmi2Component
-    }
-
-    /// The live instance of model `M` behind `c`; None for NULL, a freed or foreign pointer, or
-    /// an instance of another model. `c` is only compared, never read through.
-    pub fn lookup(c: sys::fmi2Component) -> Option<Arc<Instance<M>>> {
-        let inst = live(c as usize).get(&(c as usize))?.clone();
-        inst.downcast::<Instance<M>>().ok()
-    }
-
-    /// fmi2FreeInstance: unregisters `c` if it is a live instance of `M` (else nothing happens).
-    /// The instance and its FMU states are freed when the last call still using it returns.
-    pub fn free(c: sys::fmi2Component) {
-        let removed = {
-            let mut live = live_mut(c as usize);
-            let removed = match live.get(&(c as usize)) {
-                Some(i) if (**i).is::<Instance<M>>() => live.remove(&(c as usize)),
-                _ => None,
-            };
-            if live.is_empty() {
-                // An emptied BTreeMap keeps its root node; a new one holds no memory, so that
-                // nothing of the FMU's stays allocated when the host unloads it (valgrind).
-                *live = BTreeMap::new();
-            }
-            removed
-        };
-        drop(removed); // outside the registry's lock: the model's drop may take time
     }
 }
 

@@ -26,6 +26,7 @@ mod host;
 mod instance;
 mod mode;
 mod model;
+mod registry;
 pub mod shim;
 mod status;
 mod uri;

@@ -3,8 +3,9 @@
 use crate::fail::{bad, panic_text};
 use crate::guard::call;
 use crate::host::{call_logger, Host};
-use crate::instance::{Instance, InstanceState};
+use crate::instance::InstanceState;
 use crate::mode::{allowed, Mode};
+use crate::registry::Instance;
 use crate::status::Status;
 use crate::{sys, Model};
 use std::ffi::{c_char, CStr};
@@ -148,7 +149,7 @@ unsafe fn instantiate_checked<M: Model>(
         Status::Ok,
         &format!("fmi2Instantiate: instantiated, GUID {given_guid}"),
     );
-    Instance::register(host, InstanceState::new(model))
+    Instance::register(host, InstanceState::new(model)).unwrap_or_else(|why| fail(name, why))
 }
 
 pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {

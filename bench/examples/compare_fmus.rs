@@ -1,0 +1,99 @@
+//! Before/after in one process (ratios that mean something on a loaded machine):
+//! `compare_fmus DIR_A DIR_B [ROUNDS]` loads controller.fmu and plant.fmu of both folders and
+//! alternates, round by round, (1) the built-in master's Fig. 1 run (`tsfmu::cosim::master`,
+//! every row recorded in memory) and (2) 10^5 fmi2GetReal(y) and fmi2SetReal(u) calls on each
+//! plant, the FMI path alone. Prints the minimum and median of each per folder, and B / A.
+use std::path::Path;
+use std::time::Instant;
+use tsfmu::cosim::slave::FmuSlave;
+use tsfmu::cosim::{master, SimOptions, Slave, Trajectory};
+use tsfmu_bench::fmu_replay;
+
+struct Side {
+    ctrl: FmuSlave,
+    plant: FmuSlave,
+    run_s: Vec<f64>,
+    call_s: Vec<f64>,
+}
+
+const CALLS: usize = 100_000;
+
+fn open(dir: &Path) -> Side {
+    let ctrl = fmu_replay::open(&dir.join("controller.fmu")).unwrap();
+    let plant = fmu_replay::open(&dir.join("plant.fmu")).unwrap();
+    Side {
+        ctrl,
+        plant,
+        run_s: Vec::new(),
+        call_s: Vec::new(),
+    }
+}
+
+fn round(s: &mut Side, traj: &mut Trajectory) -> f64 {
+    s.plant.reset().unwrap();
+    s.ctrl.reset().unwrap();
+    let t = Instant::now();
+    master::run_into(&mut s.plant, &mut s.ctrl, &SimOptions::default(), traj).unwrap();
+    s.run_s.push(t.elapsed().as_secs_f64());
+    let (y, u) = (
+        s.plant.value_reference("y[1]").unwrap(),
+        s.plant.value_reference("u[1]").unwrap(),
+    );
+    s.plant.reset().unwrap();
+    fmu_replay::init(&mut s.plant, 10.0).unwrap();
+    let mut v = [0.0];
+    let t = Instant::now();
+    for k in 0..CALLS {
+        s.plant.get_real(&[y], &mut v).unwrap();
+        s.plant.set_real(&[u], &[k as f64 * 1e-9]).unwrap();
+    }
+    s.call_s.push(t.elapsed().as_secs_f64());
+    traj.signals
+        .iter()
+        .find(|s| s.name == "x[1]")
+        .unwrap()
+        .values[10_000]
+}
+
+fn stats(v: &[f64]) -> (f64, f64) {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (s[0], s[s.len() / 2])
+}
+
+fn main() {
+    let arg = |i: usize| std::env::args().nth(i);
+    let (a, b) = (arg(1).expect("DIR_A"), arg(2).expect("DIR_B"));
+    let rounds: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let mut sides = [open(Path::new(&a)), open(Path::new(&b))];
+    let mut traj = Trajectory::default();
+    for r in 0..rounds {
+        // Alternate which side goes first, so that neither always follows the other.
+        let order = if r % 2 == 0 { [0, 1] } else { [1, 0] };
+        let x = order.map(|i| round(&mut sides[i], &mut traj));
+        assert_eq!(
+            x[0].to_bits(),
+            x[1].to_bits(),
+            "the two sides end on different x1(10)"
+        );
+    }
+    let mut med = [[0.0; 2]; 2];
+    for (i, (dir, s)) in [&a, &b].iter().zip(&sides).enumerate() {
+        let (rmin, rmed) = stats(&s.run_s);
+        let (cmin, cmed) = stats(&s.call_s);
+        med[i] = [rmed, cmed];
+        let per_call = |x: f64| x / (2 * CALLS) as f64 * 1e9;
+        println!(
+            "{dir}: Fig. 1 run min {:.3} ms, median {:.3} ms; get+set: min {:.1} ns, median {:.1} ns per call",
+            rmin * 1e3,
+            rmed * 1e3,
+            per_call(cmin),
+            per_call(cmed)
+        );
+    }
+    println!(
+        "B / A (medians of {rounds} rounds): run {:.3}, per call {:.3}",
+        med[1][0] / med[0][0],
+        med[1][1] / med[0][1]
+    );
+}

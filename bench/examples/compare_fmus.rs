@@ -3,8 +3,8 @@
 //! alternates, round by round, (1) the built-in master's Fig. 1 run (`tsfmu::cosim::master`,
 //! every row recorded in memory) and (2) 10^5 fmi2GetReal(y) and fmi2SetReal(u) calls on each
 //! plant, the FMI path alone. Prints the minimum and median of each per folder, and B / A.
+//! Times are the thread's CPU time (a loaded machine's waiting for a core is not in them).
 use std::path::Path;
-use std::time::Instant;
 use tsfmu::cosim::slave::FmuSlave;
 use tsfmu::cosim::{master, SimOptions, Slave, Trajectory};
 use tsfmu_bench::fmu_replay;
@@ -17,6 +17,24 @@ struct Side {
 }
 
 const CALLS: usize = 100_000;
+
+#[repr(C)]
+struct Timespec {
+    sec: i64,
+    nsec: i64,
+}
+
+extern "C" {
+    fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
+}
+
+/// CPU time of this thread in seconds (Linux: CLOCK_THREAD_CPUTIME_ID = 3).
+fn cpu_now() -> f64 {
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: a valid out-pointer; clock 3 exists on Linux.
+    assert_eq!(unsafe { clock_gettime(3, &mut t) }, 0);
+    t.sec as f64 + t.nsec as f64 * 1e-9
+}
 
 fn open(dir: &Path) -> Side {
     let ctrl = fmu_replay::open(&dir.join("controller.fmu")).unwrap();
@@ -32,9 +50,9 @@ fn open(dir: &Path) -> Side {
 fn round(s: &mut Side, traj: &mut Trajectory) -> f64 {
     s.plant.reset().unwrap();
     s.ctrl.reset().unwrap();
-    let t = Instant::now();
+    let t = cpu_now();
     master::run_into(&mut s.plant, &mut s.ctrl, &SimOptions::default(), traj).unwrap();
-    s.run_s.push(t.elapsed().as_secs_f64());
+    s.run_s.push(cpu_now() - t);
     let (y, u) = (
         s.plant.value_reference("y[1]").unwrap(),
         s.plant.value_reference("u[1]").unwrap(),
@@ -42,12 +60,12 @@ fn round(s: &mut Side, traj: &mut Trajectory) -> f64 {
     s.plant.reset().unwrap();
     fmu_replay::init(&mut s.plant, 10.0).unwrap();
     let mut v = [0.0];
-    let t = Instant::now();
+    let t = cpu_now();
     for k in 0..CALLS {
         s.plant.get_real(&[y], &mut v).unwrap();
         s.plant.set_real(&[u], &[k as f64 * 1e-9]).unwrap();
     }
-    s.call_s.push(t.elapsed().as_secs_f64());
+    s.call_s.push(cpu_now() - t);
     traj.signals
         .iter()
         .find(|s| s.name == "x[1]")

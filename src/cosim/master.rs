@@ -10,19 +10,23 @@
 //! # Order of calls (replicated by the Python cross-check, keep them in sync)
 //! Start: `plant.init`, `controller.init` (setupExperiment(start 0, stop), enter and exit
 //! initialization mode), then the *exchange*:
-//! `y = plant.get(Y)`, `controller.set(Y, y)`, `u = controller.get(U)`, `plant.set(U, u)`,
-//! then row 0 is recorded (all Real outputs of the plant, then of the controller).
+//! `y = plant.get(Y)`, `controller.set(Y, y)`, `c = controller.get(C)`, `plant.set(U, u)` with
+//! `u` the entries U of `c`, `p = plant.get(P)`, and row 0 is recorded: `p`, then `c`. `P` and
+//! `C` are all Real outputs of the plant and of the controller, so the controller's outputs are
+//! read once per step (nothing the plant is given changes them), the plant's after its input.
 //!
 //! Step k (t_k -> t_{k+1}), Gauss-Seidel (plant first):
 //! 1. `plant.doStep(t_k, h_k)` with its input u(t_k),
 //! 2. `y = plant.get(Y)` (= y(t_{k+1})), `controller.set(Y, y)`,
 //! 3. `controller.doStep(t_k, h_k)` with the input y(t_{k+1}),
-//! 4. `u = controller.get(U)`, `plant.set(U, u)`,
-//! 5. record row k+1.
+//! 4. `c = controller.get(C)`, `plant.set(U, u)`,
+//! 5. `p = plant.get(P)`, record row k+1.
 //!
 //! Step k, Jacobi:
 //! 1. `plant.doStep(t_k, h_k)` with u(t_k), then `controller.doStep(t_k, h_k)` with y(t_k),
-//! 2. the exchange as at the start (`y` first, then `u`), 3. record row k+1.
+//! 2. the exchange as at the start (`y` first, then `c` and `u`, then `p`), 3. record row k+1.
+//!
+//! Per communication step that is 7 FMI calls: 2 doStep, 2 fmi2SetReal, 3 fmi2GetReal.
 //!
 //! Finally `plant.terminate`, `controller.terminate`.
 //!
@@ -128,7 +132,6 @@ pub fn grid(step: f64, stop: f64) -> Result<Vec<f64>> {
 struct Links {
     plant_y: Vec<u32>,
     ctrl_y: Vec<u32>,
-    ctrl_u: Vec<u32>,
     plant_u: Vec<u32>,
 }
 
@@ -202,6 +205,9 @@ struct Loop<'a, P: Slave, C: Slave> {
     links: Links,
     y: Vec<f64>,
     u: Vec<f64>,
+    rec: Recorder,
+    /// Where each input U of the plant is in the controller's part of the row.
+    u_in_row: Vec<usize>,
 }
 
 impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
@@ -215,13 +221,20 @@ impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
             (ctrl.label(), ctrl.variables()),
             (plant.label(), plant.variables()),
         )?;
+        let rec = Recorder::new(&*plant, &*ctrl);
+        let u_in_row = ctrl_u
+            .iter()
+            .map(|vr| rec.ctrl_vrs.iter().position(|o| o == vr))
+            .collect::<Option<Vec<usize>>>()
+            .context("a linked controller output is not among its Real outputs")?;
         Ok(Loop {
             y: vec![0.0; plant_y.len()],
             u: vec![0.0; ctrl_u.len()],
+            rec,
+            u_in_row,
             links: Links {
                 plant_y,
                 ctrl_y,
-                ctrl_u,
                 plant_u,
             },
             plant,
@@ -243,10 +256,17 @@ impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
         set(self.ctrl, &l.ctrl_y, &self.y, t)
     }
 
+    /// Reads every Real output of the controller into the row (U among them), sets U on the
+    /// plant, then reads the plant's outputs into the row.
     fn ctrl_to_plant(&mut self, t: f64) -> Result<()> {
-        let l = &self.links;
-        get(self.ctrl, &l.ctrl_u, &mut self.u, t)?;
-        set(self.plant, &l.plant_u, &self.u, t)
+        let r = &mut self.rec;
+        let (p, c) = r.row.split_at_mut(r.plant_vrs.len());
+        get(self.ctrl, &r.ctrl_vrs, c, t)?;
+        for (u, &i) in self.u.iter_mut().zip(&self.u_in_row) {
+            *u = c[i];
+        }
+        set(self.plant, &self.links.plant_u, &self.u, t)?;
+        get(self.plant, &r.plant_vrs, p, t)
     }
 
     /// One communication step t -> t1 in the order of `coupling` (module doc).
@@ -292,17 +312,16 @@ fn step<S: Slave>(s: &mut S, t: f64, h: f64) -> Result<()> {
         .with_context(|| format!("{}: fmi2DoStep failed at t = {t} (h = {h})", s.label()))
 }
 
-/// Reads every Real output of both slaves into one row for a [`Record`].
+/// The row of a [`Record`]: every Real output of the plant, then of the controller.
 struct Recorder {
     plant_vrs: Vec<u32>,
     ctrl_vrs: Vec<u32>,
     row: Vec<f64>,
+    signals: Vec<(Source, String)>,
 }
 
 impl Recorder {
-    /// The recorder and the recorded signals (every Real output of the plant, then of the
-    /// controller).
-    fn new(plant: &dyn Slave, ctrl: &dyn Slave) -> (Self, Vec<(Source, String)>) {
+    fn new(plant: &dyn Slave, ctrl: &dyn Slave) -> Self {
         let mut signals = Vec::new();
         let mut vrs = |s: &dyn Slave, source| {
             s.variables()
@@ -317,25 +336,12 @@ impl Recorder {
         let plant_vrs = vrs(plant, Source::Plant);
         let ctrl_vrs = vrs(ctrl, Source::Controller);
         let row = vec![0.0; plant_vrs.len() + ctrl_vrs.len()];
-        let rec = Recorder {
+        Recorder {
             plant_vrs,
             ctrl_vrs,
             row,
-        };
-        (rec, signals)
-    }
-
-    fn record<P: Slave, C: Slave>(
-        &mut self,
-        plant: &mut P,
-        ctrl: &mut C,
-        t: f64,
-        out: &mut dyn Record,
-    ) -> Result<()> {
-        let (p, c) = self.row.split_at_mut(self.plant_vrs.len());
-        get(plant, &self.plant_vrs, p, t)?;
-        get(ctrl, &self.ctrl_vrs, c, t)?;
-        out.row(t, &self.row)
+            signals,
+        }
     }
 }
 
@@ -361,12 +367,11 @@ pub fn run_into<P: Slave, C: Slave>(
 ) -> Result<()> {
     let grid = Grid::new(opts.step, opts.stop)?;
     let mut lp = Loop::new(plant, ctrl)?;
-    let (mut rec, signals) = Recorder::new(lp.plant, lp.ctrl);
-    out.begin(&signals, grid.steps() + 1)?;
+    out.begin(&lp.rec.signals, grid.steps() + 1)?;
     lp.init(opts.stop)?;
     lp.plant_to_ctrl(0.0)?;
     lp.ctrl_to_plant(0.0)?;
-    rec.record(lp.plant, lp.ctrl, 0.0, out)?;
+    out.row(0.0, &lp.rec.row)?;
     let mut progress = Progress::new(opts.progress, grid.steps());
     for k in 0..grid.steps() {
         let (t, t1) = (grid.t(k), grid.t(k + 1));
@@ -375,7 +380,7 @@ pub fn run_into<P: Slave, C: Slave>(
             crate::interrupt::check(&format!("at t = {t}"))?;
         }
         lp.step(opts.coupling, t, t1)?;
-        rec.record(lp.plant, lp.ctrl, t1, out)?;
+        out.row(t1, &lp.rec.row)?;
         progress.tick(k + 1);
     }
     drop(progress);

@@ -17,6 +17,10 @@ pub struct Plant {
     x: Vec<f64>,
     u: Vec<f64>,
     y: Vec<f64>,
+    /// The value arrays' y is `output(key_x)` (bit for bit) when `fresh`: a read after an input
+    /// was set (the master's record after fmi2SetReal(u)) needs no second evaluation of y.
+    key_x: Vec<f64>,
+    fresh: bool,
     /// The model's region, where x is watched (warned about once per instance; issue 9, 4).
     validity: Validity,
 }
@@ -39,6 +43,8 @@ impl Plant {
             x: vec![0.0; l.nx],
             u: vec![0.0; l.nu],
             y: vec![0.0; l.ny],
+            key_x: vec![0.0; l.nx],
+            fresh: false,
             validity: Validity::new(
                 model
                     .region
@@ -75,6 +81,7 @@ impl Model for Plant {
     }
 
     fn parameters_changed(&mut self, v: &mut Values) -> Result<(), ModelError> {
+        self.fresh = false;
         let l = self.l;
         for i in 0..l.np {
             self.plant
@@ -85,17 +92,30 @@ impl Model for Plant {
     }
 
     fn initialize(&mut self, _time: f64, v: &mut Values) -> Result<(), ModelError> {
+        self.fresh = false;
         let l = self.l;
         self.x.copy_from_slice(v.reals(l.x0, l.nx));
         v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);
         Ok(())
     }
 
+    /// y = output(x); y depends on x and the parameters only, not on u.
     fn calculate_values(&mut self, _time: f64, v: &mut Values) -> Result<(), ModelError> {
         let l = self.l;
-        self.x.copy_from_slice(v.reals(l.x, l.nx));
+        let x = v.reals(l.x, l.nx);
+        let same = x
+            .iter()
+            .zip(&self.key_x)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        if self.fresh && same {
+            return Ok(());
+        }
+        self.fresh = false;
+        self.x.copy_from_slice(x);
         self.plant.output(&self.x, &mut self.y)?;
         v.reals_mut(l.y, l.ny).copy_from_slice(&self.y);
+        self.key_x.copy_from_slice(&self.x);
+        self.fresh = true;
         Ok(())
     }
 

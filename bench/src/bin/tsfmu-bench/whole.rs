@@ -28,8 +28,8 @@ pub struct Args {
     pub tsfmu: PathBuf,
 }
 
-/// The built-in master's Gauss-Seidel loop (src/cosim/master.rs) over the fmi crate, with
-/// every Real output of both FMUs recorded per step. Returns the final plant state x.
+/// The built-in master's Gauss-Seidel loop (src/cosim/master.rs, 7 FMI calls per step) over the
+/// fmi crate, with every Real output of both FMUs recorded per step. Returns the final plant state x.
 /// `injection`: the controller's injection code to set before initialisation (None: its default).
 fn fmu_master(
     ctrl: &mut FmuSlave,
@@ -45,7 +45,7 @@ fn fmu_master(
     let (po, co): (Vec<u32>, Vec<u32>) = (outputs(plant), outputs(ctrl));
     let row = po.len() + co.len();
     let mut rows = vec![0.0; (steps + 1) * row];
-    let (mut y, mut u) = ([0.0], [0.0]);
+    let mut y = [0.0];
     let t_end = steps as f64 * h;
     plant.reset()?;
     ctrl.reset()?;
@@ -55,15 +55,20 @@ fn fmu_master(
     }
     fmu_replay::init(plant, t_end)?;
     fmu_replay::init(ctrl, t_end)?;
+    // The controller's outputs (u among them) once, then u to the plant, then its outputs.
+    let u_at = co
+        .iter()
+        .position(|&v| v == cu)
+        .context("u[1] is an output")?;
     let mut exchange = |plant: &mut FmuSlave, ctrl: &mut FmuSlave, k: usize| -> Result<()> {
         let r = &mut rows[k * row..(k + 1) * row];
-        plant.get_real(&po, &mut r[..po.len()])?;
-        ctrl.get_real(&co, &mut r[po.len()..])
+        let (p, c) = r.split_at_mut(po.len());
+        ctrl.get_real(&co, c)?;
+        plant.set_real(&[pu], &c[u_at..u_at + 1])?;
+        plant.get_real(&po, p)
     };
     plant.get_real(&[py], &mut y)?;
     ctrl.set_real(&[cy], &y)?;
-    ctrl.get_real(&[cu], &mut u)?;
-    plant.set_real(&[pu], &u)?;
     exchange(plant, ctrl, 0)?;
     for k in 0..steps {
         let t = k as f64 * h;
@@ -72,8 +77,6 @@ fn fmu_master(
         plant.get_real(&[py], &mut y)?;
         ctrl.set_real(&[cy], &y)?;
         ctrl.do_step(t, hk)?;
-        ctrl.get_real(&[cu], &mut u)?;
-        plant.set_real(&[pu], &u)?;
         exchange(plant, ctrl, k + 1)?;
     }
     let xs = (1..=2)

@@ -2,7 +2,9 @@
 //! `compare_fmus DIR_A DIR_B [ROUNDS]` loads controller.fmu and plant.fmu of both folders and
 //! alternates, round by round, (1) the built-in master's Fig. 1 run (`tsfmu::cosim::master`,
 //! every row recorded in memory) and (2) 10^5 fmi2GetReal(y) and fmi2SetReal(u) calls on each
-//! plant, the FMI path alone. Prints the minimum and median of each per folder, and B / A.
+//! plant, the FMI path alone; and (3) the runtime loop without FMI (`ts_model` closed loop, the
+//! same Fig. 1 run), so that (1) - (3) is what the FMI path and the master add. Prints the
+//! minimum and median of each per folder, and B / A.
 //! Times are the thread's CPU time (a loaded machine's waiting for a core is not in them).
 use std::path::Path;
 use tsfmu::cosim::slave::FmuSlave;
@@ -80,6 +82,11 @@ fn stats(v: &[f64]) -> (f64, f64) {
 }
 
 fn main() {
+    let model = ts_model::TsModel::paper();
+    let gains = ts_model::runtime::closed_loop::published_gains(&model)
+        .expect("paper.toml publishes (63)-(64)");
+    let opts = ts_model::runtime::closed_loop::SimOptions::default();
+    let mut runtime_s = Vec::new();
     let arg = |i: usize| std::env::args().nth(i);
     let (a, b) = (arg(1).expect("DIR_A"), arg(2).expect("DIR_B"));
     let rounds: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(20);
@@ -89,20 +96,27 @@ fn main() {
         // Alternate which side goes first, so that neither always follows the other.
         let order = if r % 2 == 0 { [0, 1] } else { [1, 0] };
         let x = order.map(|i| round(&mut sides[i], &mut traj));
+        let t = cpu_now();
+        let tr = ts_model::runtime::closed_loop::simulate(&model, &gains, &opts).unwrap();
+        runtime_s.push(cpu_now() - t);
+        std::hint::black_box(tr);
         assert_eq!(
             x[0].to_bits(),
             x[1].to_bits(),
             "the two sides end on different x1(10)"
         );
     }
+    let (_, rt) = stats(&runtime_s);
+    println!("runtime loop, no FMI: median {:.3} ms", rt * 1e3);
     let mut med = [[0.0; 2]; 2];
     for (i, (dir, s)) in [&a, &b].iter().zip(&sides).enumerate() {
         let (rmin, rmed) = stats(&s.run_s);
         let (cmin, cmed) = stats(&s.call_s);
         med[i] = [rmed, cmed];
+        let over = (rmed - rt) / 1e4 * 1e9;
         let per_call = |x: f64| x / (2 * CALLS) as f64 * 1e9;
         println!(
-            "{dir}: Fig. 1 run min {:.3} ms, median {:.3} ms; get+set: min {:.1} ns, median {:.1} ns per call",
+            "{dir}: Fig. 1 run min {:.3} ms, median {:.3} ms ({over:.0} ns per step over the runtime loop); get+set: min {:.1} ns, median {:.1} ns per call",
             rmin * 1e3,
             rmed * 1e3,
             per_call(cmin),

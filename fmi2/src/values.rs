@@ -34,6 +34,7 @@ impl Slots {
         }
     }
 
+    #[inline]
     fn get(&self, vr: u32) -> Option<usize> {
         match self {
             Slots::Dense(d) => d
@@ -109,37 +110,53 @@ impl Values {
         values
     }
 
+    #[inline]
     pub fn real_slot(&self, vr: u32) -> Option<usize> {
         self.real_slots.get(vr)
     }
+    #[inline]
     pub fn integer_slot(&self, vr: u32) -> Option<usize> {
         self.integer_slots.get(vr)
     }
+    #[inline]
     pub fn boolean_slot(&self, vr: u32) -> Option<usize> {
         self.boolean_slots.get(vr)
     }
 
+    #[inline]
     fn slot(slot: Option<usize>, t: &str, vr: u32) -> usize {
-        slot.unwrap_or_else(|| panic!("model bug: no {t} variable has value reference {vr}"))
+        slot.unwrap_or_else(|| Self::no_slot(t, vr))
     }
 
+    #[cold]
+    #[inline(never)]
+    fn no_slot(t: &str, vr: u32) -> ! {
+        panic!("model bug: no {t} variable has value reference {vr}")
+    }
+
+    #[inline]
     pub fn real(&self, vr: u32) -> f64 {
         self.real[Self::slot(self.real_slot(vr), "Real", vr)]
     }
+    #[inline]
     pub fn set_real(&mut self, vr: u32, x: f64) {
         let s = Self::slot(self.real_slot(vr), "Real", vr);
         self.real[s] = x;
     }
+    #[inline]
     pub fn integer(&self, vr: u32) -> i32 {
         self.integer[Self::slot(self.integer_slot(vr), "Integer", vr)]
     }
+    #[inline]
     pub fn set_integer(&mut self, vr: u32, x: i32) {
         let s = Self::slot(self.integer_slot(vr), "Integer", vr);
         self.integer[s] = x;
     }
+    #[inline]
     pub fn boolean(&self, vr: u32) -> bool {
         self.boolean[Self::slot(self.boolean_slot(vr), "Boolean", vr)]
     }
+    #[inline]
     pub fn set_boolean(&mut self, vr: u32, x: bool) {
         let s = Self::slot(self.boolean_slot(vr), "Boolean", vr);
         self.boolean[s] = x;
@@ -147,36 +164,48 @@ impl Values {
 
     /// Slot range of the Reals with value references `first_vr .. first_vr + n`, which must be
     /// consecutive in the table (as a vector or a row-major matrix declared in one loop is).
+    #[inline]
     fn real_block(&self, first_vr: u32, n: usize) -> std::ops::Range<usize> {
         let s = Self::slot(self.real_slot(first_vr), "Real", first_vr);
         if n > 1 && (self.real_run[s] as usize) < n {
-            let at = first_vr + self.real_run[s];
-            panic!("model bug: Real value references {first_vr}..{} are not consecutive table entries (at {at})", first_vr + n as u32);
+            Self::not_a_block(first_vr, n, first_vr + self.real_run[s]);
         }
         s..s + n
     }
 
+    #[cold]
+    #[inline(never)]
+    fn not_a_block(first_vr: u32, n: usize, at: u32) -> ! {
+        panic!("model bug: Real value references {first_vr}..{} are not consecutive table entries (at {at})", first_vr + n as u32);
+    }
+
     /// The `n` Reals with value references `first_vr, first_vr + 1, ...` as a slice.
+    #[inline]
     pub fn reals(&self, first_vr: u32, n: usize) -> &[f64] {
         let r = self.real_block(first_vr, n);
         &self.real[r]
     }
+    #[inline]
     pub fn reals_mut(&mut self, first_vr: u32, n: usize) -> &mut [f64] {
         let r = self.real_block(first_vr, n);
         &mut self.real[r]
     }
 
     /// All Reals in table order (the order of Real variables in the table).
+    #[inline]
     pub fn real_values(&self) -> &[f64] {
         &self.real
     }
+    #[inline]
     pub fn integer_values(&self) -> &[i32] {
         &self.integer
     }
+    #[inline]
     pub fn boolean_values(&self) -> &[bool] {
         &self.boolean
     }
 
+    #[inline]
     pub(crate) fn arrays_mut(&mut self) -> (&mut Vec<f64>, &mut Vec<i32>, &mut Vec<bool>) {
         (&mut self.real, &mut self.integer, &mut self.boolean)
     }

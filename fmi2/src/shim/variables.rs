@@ -27,12 +27,15 @@ macro_rules! access {
         impl Access for $name {
             type T = $t;
             const KIND: &'static str = $kind;
+            #[inline]
             fn slot(v: &Values, vr: u32) -> Option<usize> {
                 v.$slot(vr)
             }
+            #[inline]
             fn array(v: &Values) -> &[$t] {
                 v.$array()
             }
+            #[inline]
             fn metas<M>(s: &InstanceState<M>) -> &[VarMeta] {
                 &s.$meta
             }

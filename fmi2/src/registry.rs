@@ -7,7 +7,7 @@
 //! instance in it, whether it was freed, whether a call owns it (`BUSY`) and how many refused
 //! calls are still logging through its host (`GUESTS`). A call is one compare-exchange on that
 //! word (it checks that the id is live and takes the instance's lock at once) and one
-//! fetch-and when it returns; whoever leaves a freed word with no owner and no guest frees the
+//! fetch-sub when it returns; whoever leaves a freed word with no owner and no guest frees the
 //! instance, so fmi2FreeInstance during a call (another thread's, or from inside the logger)
 //! unregisters at once and the memory goes when the last call on it returns.
 
@@ -169,7 +169,8 @@ impl<M: Model> Drop for Owned<M> {
             // What a poisoned lock meant: a panic outside the call's own catch_unwind.
             self.parts().1.mode = Mode::Fatal;
         }
-        let before = self.slot.word.fetch_and(!BUSY, AcqRel);
+        // BUSY is set (this hold set it), so subtracting clears it: one `lock xadd`, no loop.
+        let before = self.slot.word.fetch_sub(BUSY, AcqRel);
         if before & FREED != 0 && before & GUESTS == 0 {
             // SAFETY: freed, and this was the last hold on it.
             unsafe { self.slot.dispose::<M>() }

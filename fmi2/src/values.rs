@@ -191,6 +191,19 @@ impl Values {
         &mut self.real[r]
     }
 
+    /// Copies the `out.len()` Reals with value references `first_vr, first_vr + 1, ...` into
+    /// `out`: [`Values::reals`] without a call to memcpy for a model's few elements.
+    #[inline]
+    pub fn read_reals(&self, first_vr: u32, out: &mut [f64]) {
+        copy_few(out, self.reals(first_vr, out.len()));
+    }
+
+    /// Writes `src` to the Reals with value references `first_vr, first_vr + 1, ...`.
+    #[inline]
+    pub fn write_reals(&mut self, first_vr: u32, src: &[f64]) {
+        copy_few(self.reals_mut(first_vr, src.len()), src);
+    }
+
     /// All Reals in table order (the order of Real variables in the table).
     #[inline]
     pub fn real_values(&self) -> &[f64] {
@@ -215,6 +228,19 @@ impl Values {
         self.real.copy_from_slice(&other.real);
         self.integer.copy_from_slice(&other.integer);
         self.boolean.copy_from_slice(&other.boolean);
+    }
+}
+
+/// `dst.copy_from_slice(src)`, element by element up to 4 (a call to memcpy costs more than
+/// copying the 1-4 numbers of a model's y, u or x; the master copies them on every step).
+#[inline]
+fn copy_few(dst: &mut [f64], src: &[f64]) {
+    match (dst, src) {
+        ([d], [s]) => *d = *s,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        ([d0, d1, d2], [s0, s1, s2]) => (*d0, *d1, *d2) = (*s0, *s1, *s2),
+        ([d0, d1, d2, d3], [s0, s1, s2, s3]) => (*d0, *d1, *d2, *d3) = (*s0, *s1, *s2, *s3),
+        (d, s) => d.copy_from_slice(s),
     }
 }
 
@@ -258,6 +284,27 @@ mod tests {
             assert_eq!(d.get(vr), s.get(vr), "vr {vr}");
         }
         assert_eq!(s.get(DENSE_LIMIT + 1), Some(4));
+    }
+
+    #[test]
+    fn read_and_write_blocks_of_every_length() {
+        let vars: Vec<ScalarVariable> = (0..6)
+            .map(|i| {
+                ScalarVariable::real(format!("x[{}]", i + 1), 10 + i)
+                    .parameter()
+                    .start(i as f64)
+            })
+            .collect();
+        let mut v = Values::from_table(&vars);
+        for n in 1..=6 {
+            let mut out = vec![-1.0; n];
+            v.read_reals(10, &mut out);
+            assert_eq!(out, (0..n).map(|i| i as f64).collect::<Vec<_>>());
+            let src: Vec<f64> = (0..n).map(|i| 100.0 * n as f64 + i as f64).collect();
+            v.write_reals(10, &src);
+            assert_eq!(v.reals(10, n), src);
+            v.write_reals(10, &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0][..n]);
+        }
     }
 
     #[test]

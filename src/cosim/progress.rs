@@ -29,9 +29,10 @@ impl Progress {
     }
 
     pub fn tick(&mut self, done: usize) {
+        // `enabled` first: no division on every step of a quiet run.
         #[allow(clippy::manual_is_multiple_of)] // is_multiple_of needs Rust 1.87 > MSRV 1.80
-        let due = done % self.every == 0;
-        if !self.enabled || !due {
+        let due = self.enabled && done % self.every == 0;
+        if !due {
             return;
         }
         if self.bar.is_none() && self.started.elapsed() >= SHOW_AFTER {

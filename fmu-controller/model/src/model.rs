@@ -127,8 +127,8 @@ impl ObserverController {
 
     fn read_state(&mut self, v: &Values) {
         let l = self.l;
-        self.y.copy_from_slice(v.reals(l.y, l.ny));
-        self.x_hat.copy_from_slice(v.reals(l.x_hat, l.nx));
+        v.read_reals(l.y, &mut self.y);
+        v.read_reals(l.x_hat, &mut self.x_hat);
     }
 }
 
@@ -184,8 +184,8 @@ impl Model for ObserverController {
         self.outputs()
             .map_err(|e| format!("outputs at t = {time}: {e}; they keep their last values"))?;
         let l = self.l;
-        v.reals_mut(l.u, l.nu).copy_from_slice(&self.u_new);
-        v.reals_mut(l.e_y, l.ny).copy_from_slice(&self.e_new);
+        v.write_reals(l.u, &self.u_new);
+        v.write_reals(l.e_y, &self.e_new);
         Ok(())
     }
 
@@ -195,7 +195,7 @@ impl Model for ObserverController {
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         self.read_state(v);
         let l = self.l;
-        self.u.copy_from_slice(v.reals(l.u, l.nu));
+        v.read_reals(l.u, &mut self.u);
         let discard = |what: &str, e: StepError| StepOutcome::Discard {
             reason: format!("{what}: {e}; x_hat and the outputs keep their values at t = {t}"),
             terminate: !e.shorter_step_may_succeed(),
@@ -206,7 +206,7 @@ impl Model for ObserverController {
         if let Err(e) = self.outputs() {
             return Ok(discard("outputs after the step", e));
         }
-        v.reals_mut(l.x_hat, l.nx).copy_from_slice(&self.x_hat);
+        v.write_reals(l.x_hat, &self.x_hat);
         Ok(match self.validity.check("x_hat", &self.x_hat, t + h, h) {
             Some(w) => StepOutcome::Warning(w),
             None => StepOutcome::Ok,

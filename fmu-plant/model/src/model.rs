@@ -113,7 +113,7 @@ impl Model for Plant {
         self.fresh = false;
         self.x.copy_from_slice(x);
         self.plant.output(&self.x, &mut self.y)?;
-        v.reals_mut(l.y, l.ny).copy_from_slice(&self.y);
+        v.write_reals(l.y, &self.y);
         self.key_x.copy_from_slice(&self.x);
         self.fresh = true;
         Ok(())
@@ -124,15 +124,15 @@ impl Model for Plant {
     /// restoring an earlier FMU state goes on; a step needing too many sub-steps is not.
     fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         let l = self.l;
-        self.x.copy_from_slice(v.reals(l.x, l.nx));
-        self.u.copy_from_slice(v.reals(l.u, l.nu));
+        v.read_reals(l.x, &mut self.x);
+        v.read_reals(l.u, &mut self.u);
         if let Err(e) = self.plant.step(&mut self.x, &self.u, h) {
             return Ok(StepOutcome::Discard {
                 reason: format!("plant (1): {e}; x and y keep their values at t = {t}"),
                 terminate: !e.shorter_step_may_succeed(),
             });
         }
-        v.reals_mut(l.x, l.nx).copy_from_slice(&self.x);
+        v.write_reals(l.x, &self.x);
         // No region warning here: the region is where the controller's certificate holds, and the
         // plant alone (open loop, any tool's default experiment) leaves it by design; fmi2Warning
         // from doStep fails OMSimulator and FMUComplianceChecker's clean run. The controller

@@ -11,10 +11,39 @@ use tsfmu::cosim::slave::FmuSlave;
 use tsfmu::cosim::{master, SimOptions, Slave, Trajectory};
 use tsfmu_bench::fmu_replay;
 
+/// The plant as a slave that does not tell the master its outputs depend on no input, so the
+/// master reads them again after setting u (7 calls per step instead of 6).
+struct Reread<'a>(&'a mut FmuSlave);
+
+impl Slave for Reread<'_> {
+    fn label(&self) -> &str {
+        self.0.label()
+    }
+    fn variables(&self) -> &tsfmu::cosim::master::Variables {
+        self.0.variables()
+    }
+    fn init(&mut self, start: f64, stop: f64) -> anyhow::Result<()> {
+        self.0.init(start, stop)
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> anyhow::Result<()> {
+        self.0.set_real(vrs, values)
+    }
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> anyhow::Result<()> {
+        self.0.get_real(vrs, values)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> anyhow::Result<()> {
+        self.0.do_step(t, h)
+    }
+    fn terminate(&mut self) -> anyhow::Result<()> {
+        self.0.terminate()
+    }
+}
+
 struct Side {
     ctrl: FmuSlave,
     plant: FmuSlave,
     run_s: Vec<f64>,
+    reread_s: Vec<f64>,
     call_s: Vec<f64>,
 }
 
@@ -45,6 +74,7 @@ fn open(dir: &Path) -> Side {
         ctrl,
         plant,
         run_s: Vec::new(),
+        reread_s: Vec::new(),
         call_s: Vec::new(),
     }
 }
@@ -55,6 +85,12 @@ fn round(s: &mut Side, traj: &mut Trajectory) -> f64 {
     let t = cpu_now();
     master::run_into(&mut s.plant, &mut s.ctrl, &SimOptions::default(), traj).unwrap();
     s.run_s.push(cpu_now() - t);
+    s.plant.reset().unwrap();
+    s.ctrl.reset().unwrap();
+    let t = cpu_now();
+    let opts = SimOptions::default();
+    master::run_into(&mut Reread(&mut s.plant), &mut s.ctrl, &opts, traj).unwrap();
+    s.reread_s.push(cpu_now() - t);
     let (y, u) = (
         s.plant.value_reference("y[1]").unwrap(),
         s.plant.value_reference("u[1]").unwrap(),
@@ -91,6 +127,10 @@ fn main() {
     let (a, b) = (arg(1).expect("DIR_A"), arg(2).expect("DIR_B"));
     let rounds: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(20);
     let mut sides = [open(Path::new(&a)), open(Path::new(&b))];
+    for (dir, s) in [&a, &b].iter().zip(&sides) {
+        let once = s.plant.outputs_independent_of_inputs();
+        println!("{dir}: the master reads the plant's outputs once per step: {once}");
+    }
     let mut traj = Trajectory::default();
     for r in 0..rounds {
         // Alternate which side goes first, so that neither always follows the other.
@@ -112,6 +152,12 @@ fn main() {
     for (i, (dir, s)) in [&a, &b].iter().zip(&sides).enumerate() {
         let (rmin, rmed) = stats(&s.run_s);
         let (cmin, cmed) = stats(&s.call_s);
+        let (_, reread) = stats(&s.reread_s);
+        println!(
+            "{dir}: the same run with the plant's outputs read again after u (7 calls per step): median {:.3} ms, {:.3} of it",
+            reread * 1e3,
+            rmed / reread
+        );
         med[i] = [rmed, cmed];
         let over = (rmed - rt) / 1e4 * 1e9;
         let per_call = |x: f64| x / (2 * CALLS) as f64 * 1e9;

@@ -14,6 +14,10 @@
 //! `u` the entries U of `c`, `p = plant.get(P)`, and row 0 is recorded: `p`, then `c`. `P` and
 //! `C` are all Real outputs of the plant and of the controller, so the controller's outputs are
 //! read once per step (nothing the plant is given changes them), the plant's after its input.
+//! When the plant's modelDescription.xml says that none of its outputs depends on an input
+//! (ModelStructure `dependencies` without inputs, as the tsfmu plant declares), `p = plant.get(P)`
+//! is read first instead and `y` taken from it: `p = plant.get(P)`, `controller.set(Y, y)`, `c =
+//! controller.get(C)`, `plant.set(U, u)` (the same values: p cannot change when u does).
 //!
 //! Step k (t_k -> t_{k+1}), Gauss-Seidel (plant first):
 //! 1. `plant.doStep(t_k, h_k)` with its input u(t_k),
@@ -24,9 +28,10 @@
 //!
 //! Step k, Jacobi:
 //! 1. `plant.doStep(t_k, h_k)` with u(t_k), then `controller.doStep(t_k, h_k)` with y(t_k),
-//! 2. the exchange as at the start (`y` first, then `c` and `u`, then `p`), 3. record row k+1.
+//! 2. the exchange as at the start, 3. record row k+1.
 //!
-//! Per communication step that is 7 FMI calls: 2 doStep, 2 fmi2SetReal, 3 fmi2GetReal.
+//! Per communication step that is 7 FMI calls (2 doStep, 2 fmi2SetReal, 3 fmi2GetReal), 6 when
+//! the plant's outputs are read once.
 //!
 //! Finally `plant.terminate`, `controller.terminate`.
 //!
@@ -50,6 +55,12 @@ pub trait Slave {
     /// Who this is in error messages, e.g. `plant FMU out/plant.fmu`.
     fn label(&self) -> &str;
     fn variables(&self) -> &Variables;
+    /// No output depends on an input at the same instant (ModelStructure, read by
+    /// [`super::structure`]): the master may then read the plant's outputs once per step, right
+    /// after doStep. False unless known.
+    fn outputs_independent_of_inputs(&self) -> bool {
+        false
+    }
     /// setupExperiment, enterInitializationMode, exitInitializationMode.
     fn init(&mut self, start: f64, stop: f64) -> Result<()>;
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()>;
@@ -208,6 +219,9 @@ struct Loop<'a, P: Slave, C: Slave> {
     rec: Recorder,
     /// Where each input U of the plant is in the controller's part of the row.
     u_in_row: Vec<usize>,
+    /// Where each output Y of the plant is in the plant's part of the row, when the plant's
+    /// outputs are read once per step (they depend on no input).
+    y_in_row: Option<Vec<usize>>,
 }
 
 impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
@@ -227,11 +241,19 @@ impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
             .map(|vr| rec.ctrl_vrs.iter().position(|o| o == vr))
             .collect::<Option<Vec<usize>>>()
             .context("a linked controller output is not among its Real outputs")?;
+        let y_in_row = match plant.outputs_independent_of_inputs() {
+            true => plant_y
+                .iter()
+                .map(|vr| rec.plant_vrs.iter().position(|o| o == vr))
+                .collect::<Option<Vec<usize>>>(),
+            false => None,
+        };
         Ok(Loop {
             y: vec![0.0; plant_y.len()],
             u: vec![0.0; ctrl_u.len()],
             rec,
             u_in_row,
+            y_in_row,
             links: Links {
                 plant_y,
                 ctrl_y,
@@ -250,14 +272,25 @@ impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
             .with_context(|| format!("{}: initialisation failed", c.label()))
     }
 
+    /// Y to the controller: read alone, or with every plant output into the row when they do
+    /// not depend on the plant's input (module doc).
     fn plant_to_ctrl(&mut self, t: f64) -> Result<()> {
-        let l = &self.links;
-        get(self.plant, &l.plant_y, &mut self.y, t)?;
+        let (l, r) = (&self.links, &mut self.rec);
+        match &self.y_in_row {
+            Some(at) => {
+                let p = &mut r.row[..r.plant_vrs.len()];
+                get(self.plant, &r.plant_vrs, p, t)?;
+                for (y, &i) in self.y.iter_mut().zip(at) {
+                    *y = p[i];
+                }
+            }
+            None => get(self.plant, &l.plant_y, &mut self.y, t)?,
+        }
         set(self.ctrl, &l.ctrl_y, &self.y, t)
     }
 
     /// Reads every Real output of the controller into the row (U among them), sets U on the
-    /// plant, then reads the plant's outputs into the row.
+    /// plant, then reads the plant's outputs into the row unless they were read with Y.
     fn ctrl_to_plant(&mut self, t: f64) -> Result<()> {
         let r = &mut self.rec;
         let (p, c) = r.row.split_at_mut(r.plant_vrs.len());
@@ -266,7 +299,10 @@ impl<'a, P: Slave, C: Slave> Loop<'a, P, C> {
             *u = c[i];
         }
         set(self.plant, &self.links.plant_u, &self.u, t)?;
-        get(self.plant, &r.plant_vrs, p, t)
+        match self.y_in_row {
+            Some(_) => Ok(()),
+            None => get(self.plant, &r.plant_vrs, p, t),
+        }
     }
 
     /// One communication step t -> t1 in the order of `coupling` (module doc).

@@ -11,6 +11,7 @@ pub mod master;
 pub mod plot;
 mod progress;
 pub mod slave;
+pub mod structure;
 pub mod symbols;
 pub mod trajectory;
 pub mod unpack;

@@ -17,6 +17,8 @@ pub struct Fmu {
     label: String,
     role: String,
     vars: Variables,
+    /// [`super::structure::real_outputs_independent`].
+    independent: bool,
     import: Fmi2Import,
 }
 
@@ -38,6 +40,7 @@ impl Fmu {
             );
         }
         let vars = real_ports(&label, &md.model_variables.variables)?;
+        let independent = super::structure::real_outputs_independent(&import);
         // The fmi crate's bindings panic on a missing function: check them all first.
         if let Some(cs) = &md.co_simulation {
             let rel = import
@@ -52,6 +55,7 @@ impl Fmu {
             label,
             role: role.to_string(),
             vars,
+            independent,
             import,
         })
     }
@@ -100,6 +104,7 @@ impl Fmu {
         let Fmu {
             label,
             vars,
+            independent,
             import,
             ..
         } = self;
@@ -107,6 +112,7 @@ impl Fmu {
             label,
             instance_name,
             vars,
+            independent,
             instance,
             import,
         })
@@ -119,6 +125,7 @@ pub struct FmuSlave {
     /// Unique per process, so that captured log messages are not mixed up between runs.
     instance_name: String,
     vars: Variables,
+    independent: bool,
     // Declared before `import`: the instance is freed before the unpacked folder is removed.
     instance: InstanceCS,
     import: Fmi2Import,
@@ -327,6 +334,10 @@ impl Slave for FmuSlave {
 
     fn variables(&self) -> &Variables {
         &self.vars
+    }
+
+    fn outputs_independent_of_inputs(&self) -> bool {
+        self.independent
     }
 
     fn init(&mut self, start: f64, stop: f64) -> Result<()> {

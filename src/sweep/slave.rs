@@ -27,6 +27,8 @@ pub enum Kind {
 /// An unpacked FMU (its binary is loaded by each instance).
 pub struct SharedFmu {
     role: &'static str,
+    /// `cosim::structure::real_outputs_independent`.
+    independent: bool,
     import: Fmi2Import,
     vars: Variables,
     by_name: HashMap<String, (u32, Kind)>,
@@ -58,8 +60,10 @@ impl SharedFmu {
                 }
             }
         }
+        let independent = crate::cosim::structure::real_outputs_independent(&import);
         Ok(SharedFmu {
             role,
+            independent,
             import,
             vars,
             by_name,
@@ -97,6 +101,7 @@ impl SharedFmu {
             label: self.role.to_string(),
             name,
             vars: self.vars.clone(),
+            independent: self.independent,
             instance,
             failure: None,
             fresh: true,
@@ -115,6 +120,7 @@ pub struct SweepSlave {
     label: String,
     name: String,
     vars: Variables,
+    independent: bool,
     instance: InstanceCS,
     pub failure: Option<Failure>,
     /// No run since fmi2Instantiate / fmi2Reset.
@@ -216,6 +222,10 @@ impl Slave for SweepSlave {
 
     fn variables(&self) -> &Variables {
         &self.vars
+    }
+
+    fn outputs_independent_of_inputs(&self) -> bool {
+        self.independent
     }
 
     fn init(&mut self, start: f64, stop: f64) -> Result<()> {

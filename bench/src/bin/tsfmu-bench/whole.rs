@@ -28,7 +28,7 @@ pub struct Args {
     pub tsfmu: PathBuf,
 }
 
-/// The built-in master's Gauss-Seidel loop (src/cosim/master.rs, 7 FMI calls per step) over the
+/// The built-in master's Gauss-Seidel loop (src/cosim/master.rs, 6 FMI calls per step) over the
 /// fmi crate, with every Real output of both FMUs recorded per step. Returns the final plant state x.
 /// `injection`: the controller's injection code to set before initialisation (None: its default).
 fn fmu_master(
@@ -45,7 +45,6 @@ fn fmu_master(
     let (po, co): (Vec<u32>, Vec<u32>) = (outputs(plant), outputs(ctrl));
     let row = po.len() + co.len();
     let mut rows = vec![0.0; (steps + 1) * row];
-    let mut y = [0.0];
     let t_end = steps as f64 * h;
     plant.reset()?;
     ctrl.reset()?;
@@ -55,29 +54,39 @@ fn fmu_master(
     }
     fmu_replay::init(plant, t_end)?;
     fmu_replay::init(ctrl, t_end)?;
-    // The controller's outputs (u among them) once, then u to the plant, then its outputs.
-    let u_at = co
-        .iter()
-        .position(|&v| v == cu)
-        .context("u[1] is an output")?;
+    // As the master: the controller's outputs (u among them) once per step, and the plant's
+    // right after doStep (its outputs depend on no input, so y is taken from them).
+    if !plant.outputs_independent_of_inputs() {
+        bail!("the plant FMU's outputs are declared to depend on its inputs");
+    }
+    let (u_at, y_at) = (
+        co.iter()
+            .position(|&v| v == cu)
+            .context("u[1] is an output")?,
+        po.iter()
+            .position(|&v| v == py)
+            .context("y[1] is an output")?,
+    );
     let mut exchange = |plant: &mut FmuSlave, ctrl: &mut FmuSlave, k: usize| -> Result<()> {
         let r = &mut rows[k * row..(k + 1) * row];
         let (p, c) = r.split_at_mut(po.len());
+        plant.get_real(&po, p)?;
+        ctrl.set_real(&[cy], &p[y_at..y_at + 1])?;
         ctrl.get_real(&co, c)?;
-        plant.set_real(&[pu], &c[u_at..u_at + 1])?;
-        plant.get_real(&po, p)
+        plant.set_real(&[pu], &c[u_at..u_at + 1])
     };
-    plant.get_real(&[py], &mut y)?;
-    ctrl.set_real(&[cy], &y)?;
     exchange(plant, ctrl, 0)?;
     for k in 0..steps {
         let t = k as f64 * h;
         let hk = ((k + 1) as f64 * h).min(t_end) - t;
         plant.do_step(t, hk)?;
-        plant.get_real(&[py], &mut y)?;
-        ctrl.set_real(&[cy], &y)?;
+        let r = &mut rows[(k + 1) * row..(k + 2) * row];
+        let (p, c) = r.split_at_mut(po.len());
+        plant.get_real(&po, p)?;
+        ctrl.set_real(&[cy], &p[y_at..y_at + 1])?;
         ctrl.do_step(t, hk)?;
-        exchange(plant, ctrl, k + 1)?;
+        ctrl.get_real(&co, c)?;
+        plant.set_real(&[pu], &c[u_at..u_at + 1])?;
     }
     let xs = (1..=2)
         .map(|i| plant.value_reference(&format!("x[{i}]")))

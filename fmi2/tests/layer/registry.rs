@@ -67,3 +67,57 @@ fn a_call_from_another_thread_is_refused_and_a_free_during_a_call_waits_for_it()
     assert_eq!(stepping.join().unwrap(), WARNING, "the step ran to its end");
     assert_eq!(f.step(0.1, 0.1), ERROR, "and the instance is gone");
 }
+
+/// Threads hammering one instance (each call owns it or is refused with fmi2Error, never waits)
+/// while another thread makes and frees instances, whose slots are then reused: a stale handle
+/// never reaches a new instance, and the shared instance works afterwards.
+#[test]
+fn shared_instance_and_reused_slots_under_threads() {
+    let f = Fmu::initialized_quiet("shared");
+    let c = f.c as usize;
+    let stale: Vec<usize> = (0..8)
+        .map(|_| Fmu::initialized_quiet("stale").c as usize) // freed at once
+        .collect();
+    let (ok, refused) = std::thread::scope(|s| {
+        let callers: Vec<_> = (0..4)
+            .map(|k| {
+                s.spawn(move || {
+                    let (mut ok, mut refused) = (0u32, 0u32);
+                    for i in 0..2000 {
+                        let x = (k * 10_000 + i) as f64 * 1e-5; // below 1000: no warning
+                                                                // SAFETY: a live component, one value reference and value.
+                        let st = unsafe { fmi2SetReal(c as fmi2Component, &U, 1, &x) };
+                        match st {
+                            OK => ok += 1,
+                            ERROR => refused += 1,
+                            other => panic!("status {other}"),
+                        }
+                    }
+                    (ok, refused)
+                })
+            })
+            .collect();
+        let churn = s.spawn(|| {
+            for _ in 0..200 {
+                let g = Fmu::initialized_quiet("churn");
+                assert_eq!(g.set_real(U, 1.0), OK);
+                for &h in &stale {
+                    let mut y = 0.0;
+                    // SAFETY: a freed handle; the layer must refuse it without reading through.
+                    assert_eq!(
+                        unsafe { fmi2GetReal(h as fmi2Component, &Y, 1, &mut y) },
+                        ERROR
+                    );
+                }
+            }
+        });
+        churn.join().unwrap();
+        callers
+            .into_iter()
+            .map(|h| h.join().unwrap())
+            .fold((0, 0), |(a, b), (x, y)| (a + x, b + y))
+    });
+    assert_eq!(ok + refused, 8000);
+    assert!(ok > 0, "some calls own the instance");
+    assert_eq!(f.step(0.0, 0.1), OK, "and it is unharmed");
+}

@@ -6,6 +6,10 @@ start: both initialised (plant first), then the exchange y -> controller, u -> p
 Gauss-Seidel step k: plant.doStep(t_k, h_k) with u(t_k); y(t_{k+1}) -> controller;
 controller.doStep(t_k, h_k); u(t_{k+1}) -> plant; record. Jacobi: both step with the values of
 t_k, then the exchange. Rows hold every Real output of the plant, then of the controller.
+The exchange is six calls per step, as the master's: y -> controller reads every Real output of
+the plant (the row's plant part, y among them) when its modelDescription.xml says no output
+depends on an input (else y alone, and the plant's row after u is set); u -> plant reads every
+Real output of the controller (the row's controller part, u among them).
 
 `run_like_fmpy_ssp` replicates fmpy.ssp.simulate_ssp's loop instead (see there).
 """
@@ -61,6 +65,14 @@ class Slave:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+def outputs_independent_of_inputs(md):
+    """Every output listed in ModelStructure/Outputs with a `dependencies` attribute naming no input."""
+    listed = {u.variable.name: u for u in md.outputs}
+    outs = [v for v in md.modelVariables if v.causality == "output"]
+    return all(v.name in listed and listed[v.name].dependencies is not None
+               and not any(d.causality == "input" for d in listed[v.name].dependencies) for v in outs)
+
+
 def links(to, frm):
     """(source vrs in `frm`, destination vrs in `to`): every input of `to` from the same-named output."""
     outs = {v.name: v.valueReference for v in frm.outputs}
@@ -85,34 +97,42 @@ def run(controller, plant, step, stop, coupling="gauss-seidel", set_controller=N
         p_out = [v.valueReference for v in p.outputs]
         c_out = [v.valueReference for v in c.outputs]
         rows = np.empty((len(ts), len(p_out) + len(c_out)))
+        n_p = len(p_out)
+        y_at = [p_out.index(vr) for vr in plant_y]
+        u_at = [c_out.index(vr) for vr in ctrl_u]
+        y_with_row = outputs_independent_of_inputs(p.md)
 
-        def y_to_c():
-            c.fmu.setReal(ctrl_y, p.fmu.getReal(plant_y))
+        def y_to_c(k):
+            if y_with_row:
+                row = p.fmu.getReal(p_out)
+                rows[k, :n_p] = row
+                y = [row[i] for i in y_at]
+            else:
+                y = p.fmu.getReal(plant_y)
+            c.fmu.setReal(ctrl_y, y)
 
-        def u_to_p():
-            p.fmu.setReal(plant_u, c.fmu.getReal(ctrl_u))
+        def u_to_p(k):
+            row = c.fmu.getReal(c_out)
+            rows[k, n_p:] = row
+            p.fmu.setReal(plant_u, [row[i] for i in u_at])
+            if not y_with_row:
+                rows[k, :n_p] = p.fmu.getReal(p_out)
 
-        def record(k):
-            rows[k, :len(p_out)] = p.fmu.getReal(p_out)
-            rows[k, len(p_out):] = c.fmu.getReal(c_out)
-
-        y_to_c()
-        u_to_p()
-        record(0)
+        y_to_c(0)
+        u_to_p(0)
         gauss_seidel = coupling == "gauss-seidel"
         for k in range(len(ts) - 1):
             t, h = ts[k], ts[k + 1] - ts[k]
             if gauss_seidel:
                 p.fmu.doStep(t, h)
-                y_to_c()
+                y_to_c(k + 1)
                 c.fmu.doStep(t, h)
-                u_to_p()
+                u_to_p(k + 1)
             else:
                 p.fmu.doStep(t, h)
                 c.fmu.doStep(t, h)
-                y_to_c()
-                u_to_p()
-            record(k + 1)
+                y_to_c(k + 1)
+                u_to_p(k + 1)
         names = [v.name for v in p.outputs] + [v.name for v in c.outputs]
         out = {"t": np.array(ts)}
         out.update({n: rows[:, i] for i, n in enumerate(names)})

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The Fig. 1 co-simulation of the two tsfmu FMUs with fmpy as the master, in the order of the
-built-in master (src/cosim/master.rs, Gauss-Seidel): plant.doStep, y -> controller,
-controller.doStep, u -> plant, then every Real output of both is read and stored.
+built-in master (src/cosim/master.rs, Gauss-Seidel), six calls per step as it makes them:
+plant.doStep, every Real output of the plant read (y among them; the tsfmu plant's outputs
+depend on no input) and y set on the controller, controller.doStep, every Real output of the
+controller read (u among them) and u set on the plant; the two reads are the stored row.
 
 Prints one JSON line: wall_s (fastest of --reps loops, instantiation excluded), fmi_s (time
 inside the fmpy calls of that loop, measured in a separate instrumented loop), steps, final x.
@@ -16,7 +18,7 @@ import time
 
 # The FMU wrapper and the y/u links of the pytest master (tests/cosim.py).
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests"))
-from cosim import Slave, links  # noqa: E402
+from cosim import Slave, links, outputs_independent_of_inputs  # noqa: E402
 
 
 def loop(p, c, t_end, h, timed):
@@ -26,6 +28,9 @@ def loop(p, c, t_end, h, timed):
     u_from, u_to = links(p, c)
     p_out = [v.valueReference for v in p.outputs]
     c_out = [v.valueReference for v in c.outputs]
+    assert outputs_independent_of_inputs(p.md), "the plant's outputs depend on its input"
+    y_at = [p_out.index(vr) for vr in y_from]
+    u_at = [c_out.index(vr) for vr in u_from]
     pf, cf = p.fmu, c.fmu
     rows = []
     fmi = [0.0]
@@ -39,22 +44,25 @@ def loop(p, c, t_end, h, timed):
         fmi[0] += clock() - t0
         return r
 
-    y = call(pf.getReal, y_from)
-    call(cf.setReal, y_to, y)
-    u = call(cf.getReal, u_from)
-    call(pf.setReal, u_to, u)
-    rows.append(call(pf.getReal, p_out) + call(cf.getReal, c_out))
+    def exchange():
+        prow = call(pf.getReal, p_out)
+        call(cf.setReal, y_to, [prow[i] for i in y_at])
+        return prow
+
+    def feed_back(prow):
+        crow = call(cf.getReal, c_out)
+        call(pf.setReal, u_to, [crow[i] for i in u_at])
+        rows.append(prow + crow)
+
+    feed_back(exchange())
     t0 = clock()
     for k in range(steps):
         t = min(k * h, t_end)
         hk = min((k + 1) * h, t_end) - t
         call(pf.doStep, t, hk)
-        y = call(pf.getReal, y_from)
-        call(cf.setReal, y_to, y)
+        prow = exchange()
         call(cf.doStep, t, hk)
-        u = call(cf.getReal, u_from)
-        call(pf.setReal, u_to, u)
-        rows.append(call(pf.getReal, p_out) + call(cf.getReal, c_out))
+        feed_back(prow)
     wall = clock() - t0
     return wall, fmi[0], steps, rows[-1]
 

@@ -83,6 +83,11 @@ class Slave:
         reals = [v for v in md.modelVariables if v.type == "Real"]
         self.inputs = [(v.name, v.valueReference) for v in reals if v.causality == "input"]
         self.outputs = [(v.name, v.valueReference) for v in reals if v.causality == "output"]
+        # src/cosim/structure.rs: every output listed with a `dependencies` naming no input.
+        listed = {u.variable.name: u.dependencies for u in md.outputs}
+        self.outputs_independent_of_inputs = all(
+            listed.get(v.name) is not None and not any(d.causality == "input" for d in listed[v.name])
+            for v in md.modelVariables if v.causality == "output")
         Slave._count += 1
         name = f"sweep-{role}-{os.getpid()}-{Slave._count}"
         self.name = name
@@ -246,7 +251,8 @@ def _untyped(dll, name):
 
 
 def master_run(plant, ctrl, step, stop, jacobi):
-    """src/simulate/master.rs run: the same calls in the same order; returns (t, outputs by name)."""
+    """src/cosim/master.rs run: the same calls in the same order (six per step: each side's Real
+    outputs read once, the linked values taken from them); returns (t, outputs by name)."""
     ts = grid(step, stop)
     ctrl_u, plant_u = links(plant, ctrl)
     plant_y, ctrl_y = links(ctrl, plant)
@@ -262,15 +268,31 @@ def master_run(plant, ctrl, step, stop, jacobi):
     plant.init(stop)
     ctrl.init(stop)
 
+    p_vrs, c_vrs = [vr for _, vr in plant.outputs], [vr for _, vr in ctrl.outputs]
+    y_at = [p_vrs.index(vr) for vr in plant_y]
+    u_at = [c_vrs.index(vr) for vr in ctrl_u]
+    y_with_row = plant.outputs_independent_of_inputs
+
     def p2c():
-        ctrl.set(ctrl_y, ny, plant.get(plant_y, ny, y))
+        if y_with_row:
+            plant.get(p_out, np_, pb)
+            for j, i in enumerate(y_at):
+                y[j] = pb[i]
+        else:
+            plant.get(plant_y, ny, y)
+        ctrl.set(ctrl_y, ny, y)
 
     def c2p():
-        plant.set(plant_u, nu, ctrl.get(ctrl_u, nu, u))
+        ctrl.get(c_out, nc, cb)
+        for j, i in enumerate(u_at):
+            u[j] = cb[i]
+        plant.set(plant_u, nu, u)
+        if not y_with_row:
+            plant.get(p_out, np_, pb)
 
     def record():
-        rec.extend(plant.get(p_out, np_, pb))
-        rec.extend(ctrl.get(c_out, nc, cb))
+        rec.extend(pb)
+        rec.extend(cb)
 
     p2c()
     c2p()

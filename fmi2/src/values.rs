@@ -65,6 +65,24 @@ pub struct Values {
     real_run: Vec<u32>,
 }
 
+/// The getter and setter of one variable type by value reference (the model's own variables: a
+/// missing one is a model bug, [`Values::no_slot`]).
+macro_rules! typed_accessors {
+    ($($get:ident, $set:ident, $slot:ident: $t:ty, $name:literal;)*) => {$(
+        #[doc = concat!("The ", $name, " with value reference `vr`.")]
+        #[inline]
+        pub fn $get(&self, vr: u32) -> $t {
+            self.$get[Self::slot(self.$slot(vr), $name, vr)]
+        }
+        #[doc = concat!("Sets the ", $name, " with value reference `vr`.")]
+        #[inline]
+        pub fn $set(&mut self, vr: u32, x: $t) {
+            let s = Self::slot(self.$slot(vr), $name, vr);
+            self.$get[s] = x;
+        }
+    )*};
+}
+
 impl Values {
     /// Arrays for `vars` holding their start values (0 / false where there is none).
     pub fn from_table(vars: &[ScalarVariable]) -> Values {
@@ -134,32 +152,10 @@ impl Values {
         panic!("model bug: no {t} variable has value reference {vr}")
     }
 
-    #[inline]
-    pub fn real(&self, vr: u32) -> f64 {
-        self.real[Self::slot(self.real_slot(vr), "Real", vr)]
-    }
-    #[inline]
-    pub fn set_real(&mut self, vr: u32, x: f64) {
-        let s = Self::slot(self.real_slot(vr), "Real", vr);
-        self.real[s] = x;
-    }
-    #[inline]
-    pub fn integer(&self, vr: u32) -> i32 {
-        self.integer[Self::slot(self.integer_slot(vr), "Integer", vr)]
-    }
-    #[inline]
-    pub fn set_integer(&mut self, vr: u32, x: i32) {
-        let s = Self::slot(self.integer_slot(vr), "Integer", vr);
-        self.integer[s] = x;
-    }
-    #[inline]
-    pub fn boolean(&self, vr: u32) -> bool {
-        self.boolean[Self::slot(self.boolean_slot(vr), "Boolean", vr)]
-    }
-    #[inline]
-    pub fn set_boolean(&mut self, vr: u32, x: bool) {
-        let s = Self::slot(self.boolean_slot(vr), "Boolean", vr);
-        self.boolean[s] = x;
+    typed_accessors! {
+        real, set_real, real_slot: f64, "Real";
+        integer, set_integer, integer_slot: i32, "Integer";
+        boolean, set_boolean, boolean_slot: bool, "Boolean";
     }
 
     /// Slot range of the Reals with value references `first_vr .. first_vr + n`, which must be

@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Duration;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
-use ts_model::runtime::{Injection, Plant};
+use ts_model::runtime::{Injection, PlantIntegrator};
 use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
 use tsfmu_bench::replay::{self, Fig1};
 
@@ -59,7 +59,7 @@ fn controller(c: &mut Criterion) {
 fn plant(c: &mut Criterion) {
     let fig = Fig1::record();
     let mut g = group(c, "plant step h=1ms RK4 dt=1e-4", &fig);
-    let mut p = Plant::new(&fig.model).unwrap();
+    let mut p = PlantIntegrator::new(&fig.model).unwrap();
     g.bench_function("Rust runtime", |b| {
         b.iter(|| replay::plant(&fig, black_box(&mut p)))
     });

@@ -121,7 +121,7 @@ fn main() {
     let model = ts_model::TsModel::paper();
     let gains = ts_model::runtime::closed_loop::published_gains(&model)
         .expect("paper.toml publishes (63)-(64)");
-    let opts = ts_model::runtime::closed_loop::SimOptions::default();
+    let opts = ts_model::runtime::closed_loop::MonolithicOptions::default();
     let mut runtime_s = Vec::new();
     let arg = |i: usize| std::env::args().nth(i);
     let (a, b) = (arg(1).expect("DIR_A"), arg(2).expect("DIR_B"));

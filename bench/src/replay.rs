@@ -10,7 +10,7 @@
 use crate::cref::RefOc;
 use ts_model::design_file::ControllerGains;
 use ts_model::runtime::closed_loop::{published_gains, simulate, MonolithicOptions};
-use ts_model::runtime::{Injection, ObserverController, Plant};
+use ts_model::runtime::{Injection, ObserverController, PlantIntegrator};
 use ts_model::TsModel;
 
 /// The recorded loop.
@@ -141,7 +141,7 @@ pub fn c_ref(fig: &Fig1, rc: &RefOc, mut seen: impl FnMut(usize, &[f64], &[f64])
 }
 
 /// Replays the plant (1) with the recorded u_k; returns the final x1 + x2.
-pub fn plant(fig: &Fig1, p: &mut Plant) -> f64 {
+pub fn plant(fig: &Fig1, p: &mut PlantIntegrator) -> f64 {
     let mut x = fig.x0.clone();
     for k in 0..fig.steps() {
         p.step(&mut x, fig.u(k), fig.hs[k]).expect("finite");
@@ -151,7 +151,7 @@ pub fn plant(fig: &Fig1, p: &mut Plant) -> f64 {
 
 /// Steps the plant from each recorded x_k with u_k (so another sub-step size cannot drift off
 /// the unstable open-loop trajectory); returns the sum of the end states.
-pub fn plant_from_recorded(fig: &Fig1, p: &mut Plant) -> f64 {
+pub fn plant_from_recorded(fig: &Fig1, p: &mut PlantIntegrator) -> f64 {
     let nx = fig.model.nx();
     let mut x = vec![0.0; nx];
     let mut acc = 0.0;

@@ -7,7 +7,7 @@ use ts_design::sampled::{self, radius, Coupling, SampledLoop};
 use ts_design::{design, DesignOptions, Transform};
 use ts_model::design_file::ControllerGains;
 use ts_model::runtime::closed_loop::{published_gains, simulate, MonolithicOptions};
-use ts_model::runtime::{ObserverController, Plant};
+use ts_model::runtime::{ObserverController, PlantIntegrator};
 use ts_model::TsModel;
 
 const DT: f64 = ts_model::runtime::observer::DEFAULT_DT;
@@ -137,7 +137,7 @@ fn gauss_seidel_states(
     x_hat0: &[f64],
 ) -> Result<Vec<Vec<f64>>, String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
-    let mut plant = Plant::new(m).map_err(|x| e(&x))?;
+    let mut plant = PlantIntegrator::new(m).map_err(|x| e(&x))?;
     plant.set_parameter("c", c).map_err(|x| e(&x))?;
     let mut oc = ObserverController::new(m, g).map_err(|x| e(&x))?;
     let (mut x, mut x_hat) = (x0.to_vec(), x_hat0.to_vec());

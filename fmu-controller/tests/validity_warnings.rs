@@ -163,7 +163,7 @@ fn fig1_run_does_not_warn() {
     let f = Inst::new(&API, &guid, Some(&file_uri(&dir)));
     let l = Layout::of(&model);
     f.init();
-    let mut plant = ts_model::runtime::Plant::new(&model).unwrap();
+    let mut plant = ts_model::runtime::PlantIntegrator::new(&model).unwrap();
     let mut x = vec![1.0, 0.5];
     let mut y = [0.0];
     plant.output(&x, &mut y).unwrap();

@@ -8,7 +8,7 @@ const API: Api = fmi_api!(tsfmu_plant);
 use fmi2_testkit::*;
 use plant_model::{describe, Layout, PlantData};
 use std::ptr;
-use ts_model::runtime::Plant;
+use ts_model::runtime::PlantIntegrator;
 use tsfmu_plant::*;
 
 const H: f64 = 1e-3;
@@ -72,7 +72,7 @@ fn call_order_null_pointers_and_value_references() {
 fn steps_equal_the_runtime_bit_for_bit_and_c_is_tunable() {
     let (f, d, l) = instance();
     f.init();
-    let mut p = Plant::new(&d.model).unwrap();
+    let mut p = PlantIntegrator::new(&d.model).unwrap();
     let mut x = p.x0().to_vec();
     let mut y = [0.0];
     let got = run(&f, &l, 0, 200);

@@ -6,7 +6,7 @@
 use libfuzzer_sys::fuzz_target;
 use ts_model::file::parse_model;
 use ts_model::runtime::closed_loop::published_gains;
-use ts_model::runtime::{ObserverController, Plant};
+use ts_model::runtime::{ObserverController, PlantIntegrator};
 
 fuzz_target!(|data: &[u8]| {
     // Model files are small; a huge input only slows the run down.
@@ -30,7 +30,7 @@ fuzz_target!(|data: &[u8]| {
         assert_eq!((r.b.nrows(), r.b.ncols()), (nx, nu));
     }
     let (x, u) = (vec![0.1; nx], vec![0.2; nu]);
-    if let Ok(mut plant) = Plant::new(&model) {
+    if let Ok(mut plant) = PlantIntegrator::new(&model) {
         let mut xs = x.clone();
         let _ = plant.step(&mut xs, &u, 1e-3);
         assert!(

@@ -141,9 +141,6 @@ pub struct PlantSpec {
     pub x0: Vec<f64>,
 }
 
-/// The former name of [`PlantSpec`], kept for callers in other crates.
-pub type Plant = PlantSpec;
-
 /// A box region of the state and input space, sampled for psi (3) and the bounds a posteriori.
 #[derive(Debug, Clone)]
 pub struct Region {

@@ -2,7 +2,7 @@
 
 use fmi2_testkit::alloc::{allocations, Counting};
 use ts_model::runtime::closed_loop::published_gains;
-use ts_model::runtime::{Injection, ObserverController, Plant};
+use ts_model::runtime::{Injection, ObserverController, PlantIntegrator};
 use ts_model::TsModel;
 
 #[global_allocator]
@@ -11,7 +11,7 @@ static ALLOC: Counting = Counting;
 #[test]
 fn steps_control_and_prepare_do_not_allocate() {
     let model = TsModel::paper();
-    let mut plant = Plant::new(&model).unwrap();
+    let mut plant = PlantIntegrator::new(&model).unwrap();
     let mut oc = ObserverController::new(&model, &published_gains(&model).unwrap()).unwrap();
     let (mut x, mut x_hat, mut y, mut u) = ([1.0, 0.5], [0.0, 0.0], [0.0], [0.0]);
     let n = allocations(|| {

@@ -4,7 +4,7 @@ use nalgebra::DMatrix;
 use ts_design::linalg::mat;
 use ts_model::expr::Expr;
 use ts_model::model::{
-    Bounds, DesignChoices, Dominant, Objective, Plant, PublishedGains, Region, Rule,
+    Bounds, DesignChoices, Dominant, Objective, PlantSpec, PublishedGains, Region, Rule,
 };
 use ts_model::TsModel;
 
@@ -56,7 +56,7 @@ pub fn paper_model() -> TsModel {
         ],
         c: mat(&[&[0.0, 1.0]]),
         r: mat(&[&[0.0], &[1.0]]),
-        plant: Some(Plant {
+        plant: Some(PlantSpec {
             f: vec![
                 expr("-x1 + (3 + sin(x2)) / 2 * x2", &xu),
                 expr(

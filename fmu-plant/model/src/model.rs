@@ -13,7 +13,7 @@ pub struct Plant {
     vars: Vec<ScalarVariable>,
     guid: String,
     l: Layout,
-    plant: runtime::Plant,
+    plant: runtime::PlantIntegrator,
     x: Vec<f64>,
     u: Vec<f64>,
     y: Vec<f64>,
@@ -34,7 +34,7 @@ impl Plant {
         };
         let (info, vars, l) = describe(model)?;
         let guid = guid(&info, &vars, &data.model_toml).map_err(|e| table(e.to_string()))?;
-        let plant = runtime::Plant::new(model).map_err(|e| table(e.to_string()))?;
+        let plant = runtime::PlantIntegrator::new(model).map_err(|e| table(e.to_string()))?;
         Ok(Plant {
             vars,
             guid,

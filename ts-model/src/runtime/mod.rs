@@ -14,8 +14,6 @@ mod validity;
 pub use observer::{Injection, ObserverController, ObserverParams, ParamError};
 pub use plant::{PlantError, PlantIntegrator};
 
-/// The former name of [`PlantIntegrator`], kept for callers in other crates.
-pub type Plant = PlantIntegrator;
 pub use validity::Validity;
 
 /// Why a step (or a control evaluation) was refused; the caller's state is left unchanged.

@@ -1,7 +1,7 @@
 //! Plant (1) of the paper: right-hand side (59), parameters, RK4 order, errors.
 
 use crate::common::*;
-use ts_model::runtime::{Plant, PlantError, StepError};
+use ts_model::runtime::{PlantError, PlantIntegrator, StepError};
 
 /// (59) with xi = c x2, written out by hand.
 fn rhs59(x: [f64; 2], u: f64, c: f64) -> [f64; 2] {
@@ -14,7 +14,7 @@ fn rhs59(x: [f64; 2], u: f64, c: f64) -> [f64; 2] {
 
 #[test]
 fn right_hand_side_is_59_with_the_parameter() {
-    let mut p = Plant::new(&paper()).unwrap();
+    let mut p = PlantIntegrator::new(&paper()).unwrap();
     assert_eq!(p.parameter_names(), &["c".to_string()]);
     assert_eq!(p.parameter("c"), Some(0.5));
     assert_eq!(p.x0(), &[1.0, 0.5]);
@@ -41,7 +41,7 @@ fn rk4_is_fourth_order() {
     // Ten 0.1 s steps with u = -K1 x held (ZOH): the open-loop plant would blow up and make
     // sin(x2) oscillate faster than any of these dt resolve.
     let run = |dt: f64| {
-        let mut p = Plant::new(&model).unwrap();
+        let mut p = PlantIntegrator::new(&model).unwrap();
         p.set_dt(dt).unwrap();
         let mut x = [1.0, 0.5];
         for _ in 0..10 {
@@ -80,9 +80,9 @@ fn rk4_is_fourth_order() {
 #[test]
 fn steps_are_split_into_equal_substeps() {
     let model = paper();
-    let mut a = Plant::new(&model).unwrap();
+    let mut a = PlantIntegrator::new(&model).unwrap();
     a.set_dt(0.03).unwrap();
-    let mut b = Plant::new(&model).unwrap();
+    let mut b = PlantIntegrator::new(&model).unwrap();
     b.set_dt(1.0).unwrap();
     let (mut xa, mut xb) = ([1.0, 0.5], [1.0, 0.5]);
     a.step(&mut xa, &[0.2], 0.5).unwrap();
@@ -94,7 +94,7 @@ fn steps_are_split_into_equal_substeps() {
 
 #[test]
 fn bad_parameters_are_refused() {
-    let mut p = Plant::new(&paper()).unwrap();
+    let mut p = PlantIntegrator::new(&paper()).unwrap();
     let err = p.set_parameter("k", 1.0).unwrap_err();
     assert!(
         matches!(&err, PlantError::UnknownParameter { known, .. } if known == "c"),
@@ -106,12 +106,15 @@ fn bad_parameters_are_refused() {
     assert_eq!(p.parameter("c"), Some(0.5));
     let mut m = paper();
     m.plant = None;
-    assert!(matches!(Plant::new(&m), Err(PlantError::NoPlant(_))));
+    assert!(matches!(
+        PlantIntegrator::new(&m),
+        Err(PlantError::NoPlant(_))
+    ));
 }
 
 #[test]
 fn non_finite_input_or_blow_up_leave_the_state() {
-    let mut p = Plant::new(&paper()).unwrap();
+    let mut p = PlantIntegrator::new(&paper()).unwrap();
     let x0 = [1.0, 0.5];
     let mut x = x0;
     let err = p.step(&mut x, &[f64::NAN], 1e-3).unwrap_err();
@@ -160,7 +163,7 @@ fn default_dt_meets_the_fine_reference() {
     let model = paper();
     let dt = ts_model::runtime::plant::DEFAULT_DT;
     let open = |dt: f64, u: f64, c: f64| {
-        let mut p = Plant::new(&model).unwrap();
+        let mut p = PlantIntegrator::new(&model).unwrap();
         p.set_dt(dt).unwrap();
         p.set_parameter("c", c).unwrap();
         let mut x = [1.0, 0.5];

@@ -9,7 +9,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use ts_model::runtime::closed_loop::{simulate, MonolithicOptions, MonolithicRun};
 use ts_model::runtime::observer::DEFAULT_EPS;
-use ts_model::runtime::{Injection, Plant};
+use ts_model::runtime::{Injection, PlantIntegrator};
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::adaptive_secs;
 
@@ -152,7 +152,7 @@ fn plant_rows(fig: &Fig1) -> Result<Vec<(f64, f64, f64)>> {
             .flat_map(|k| (0..2).map(move |i| (k, i)))
             .map(|(k, i)| (tr.x_at(k)[i] - fine.x_at(k)[i]).abs())
             .fold(0.0, f64::max);
-        let mut p = Plant::new(&fig.model)?;
+        let mut p = PlantIntegrator::new(&fig.model)?;
         p.set_dt(pdt)?;
         let ns = adaptive_secs(0.02, 0.15, || replay::plant_from_recorded(fig, &mut p))
             / fig.steps() as f64

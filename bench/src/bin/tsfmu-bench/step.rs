@@ -6,7 +6,7 @@ use anyhow::{bail, Result};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
-use ts_model::runtime::{Injection, Plant};
+use ts_model::runtime::{Injection, PlantIntegrator};
 use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::{adaptive_secs, summaries_json, summary, Summary};
@@ -53,7 +53,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     if let Some(f) = fmu.as_mut() {
         same_as_runtime(&fig, f)?;
     }
-    let mut plant = Plant::new(&fig.model)?;
+    let mut plant = PlantIntegrator::new(&fig.model)?;
     let mut s = Samples::default();
     let ns = |secs: f64| secs / n * 1e9;
     for round in 0..a.rounds {

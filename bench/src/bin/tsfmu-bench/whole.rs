@@ -9,7 +9,7 @@ use std::process::Command;
 use std::time::Instant;
 use ts_model::runtime::closed_loop::{simulate, MonolithicOptions};
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
-use ts_model::runtime::{Injection, Plant};
+use ts_model::runtime::{Injection, PlantIntegrator};
 use tsfmu::cosim::slave::FmuSlave;
 use tsfmu::cosim::Slave;
 use tsfmu_bench::fmu_replay;
@@ -126,7 +126,7 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let steps = fig.steps();
     let mut ctrl = fmu_replay::open(&a.fmus.join("controller.fmu"))?;
     let mut plant = fmu_replay::open(&a.fmus.join("plant.fmu"))?;
-    let mut p = Plant::new(model)?;
+    let mut p = PlantIntegrator::new(model)?;
     let mut oc = fig.runtime(Injection::Implicit, DEFAULT_DT, DEFAULT_EPS);
     let mut v: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
     let mut x_fmu = Vec::new();

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, PlantIntegrator};
-use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
+use tsfmu_bench::fmu_replay::{ControllerReplay, PlantReplay};
 use tsfmu_bench::replay::{self, Fig1};
 
 fn fmus() -> Option<PathBuf> {
@@ -34,7 +34,7 @@ fn group<'a>(c: &'a mut Criterion, name: &str, fig: &Fig1) -> BenchmarkGroup<'a,
 fn controller(c: &mut Criterion) {
     let fig = Fig1::record();
     let mut g = group(c, "controller step h=1ms dt=1e-4", &fig);
-    let mut fmu = fmus().map(|d| ControllerFmu::open(&d.join("controller.fmu"), &fig).unwrap());
+    let mut fmu = fmus().map(|d| ControllerReplay::open(&d.join("controller.fmu"), &fig).unwrap());
     for inj in Injection::SUBSTEPPED {
         let rc = fig.c_ref(inj, DEFAULT_DT, DEFAULT_EPS);
         g.bench_function(BenchmarkId::new("C -O2", inj.name()), |b| {
@@ -64,7 +64,7 @@ fn plant(c: &mut Criterion) {
         b.iter(|| replay::plant(&fig, black_box(&mut p)))
     });
     if let Some(d) = fmus() {
-        let mut f = PlantFmu::open(&d.join("plant.fmu"), &fig).unwrap();
+        let mut f = PlantReplay::open(&d.join("plant.fmu"), &fig).unwrap();
         g.bench_function("Rust FMU (fmi crate)", |b| {
             b.iter(|| {
                 f.start().unwrap();

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 use tsfmu::cosim::{master, SimOptions, Trajectory};
-use tsfmu_bench::fmu_replay::{self, ControllerFmu};
+use tsfmu_bench::fmu_replay::{self, ControllerReplay};
 use tsfmu_bench::replay::Fig1;
 
 fn main() {
@@ -19,7 +19,7 @@ fn main() {
         return run_master(dir, runs);
     }
     let fig = Fig1::record();
-    let mut f = ControllerFmu::open(&dir.join("controller.fmu"), &fig).unwrap();
+    let mut f = ControllerReplay::open(&dir.join("controller.fmu"), &fig).unwrap();
     let mut acc = 0.0;
     for _ in 0..200 {
         f.start(1, 1e-4, 1e-3).unwrap();

@@ -19,7 +19,7 @@ pub fn init(fmu: &mut FmuSlave, stop: f64) -> Result<()> {
 }
 
 /// The controller FMU with the value references the replay needs.
-pub struct ControllerFmu {
+pub struct ControllerReplay {
     pub fmu: FmuSlave,
     y: Vec<u32>,
     u: Vec<u32>,
@@ -36,11 +36,11 @@ fn vector(fmu: &FmuSlave, base: &str, n: usize) -> Result<Vec<u32>> {
         .collect()
 }
 
-impl ControllerFmu {
-    pub fn open(path: &Path, fig: &Fig1) -> Result<ControllerFmu> {
+impl ControllerReplay {
+    pub fn open(path: &Path, fig: &Fig1) -> Result<ControllerReplay> {
         let fmu = open(path)?;
         let m = &fig.model;
-        Ok(ControllerFmu {
+        Ok(ControllerReplay {
             y: vector(&fmu, "y", m.ny())?,
             u: vector(&fmu, "u", m.nu())?,
             x_hat: vector(&fmu, "x_hat", m.nx())?,
@@ -91,9 +91,9 @@ impl ControllerFmu {
     }
 }
 
-impl ControllerFmu {
+impl ControllerReplay {
     /// The replay without fmi2DoStep (fmi2SetReal(y_k), fmi2GetReal(u_k) only): subtracted
-    /// from [`ControllerFmu::replay`] it leaves the cost of fmi2DoStep alone. u is still
+    /// from [`ControllerReplay::replay`] it leaves the cost of fmi2DoStep alone. u is still
     /// recomputed from the new y at every fmi2GetReal (x_hat stays at its start value).
     pub fn replay_io(&mut self, fig: &Fig1) -> Result<f64> {
         let mut u = vec![0.0; self.u.len()];
@@ -108,17 +108,17 @@ impl ControllerFmu {
 }
 
 /// The plant FMU: input u, replayed with the recorded u_k.
-pub struct PlantFmu {
+pub struct PlantReplay {
     pub fmu: FmuSlave,
     u: Vec<u32>,
     x: Vec<u32>,
     started: bool,
 }
 
-impl PlantFmu {
-    pub fn open(path: &Path, fig: &Fig1) -> Result<PlantFmu> {
+impl PlantReplay {
+    pub fn open(path: &Path, fig: &Fig1) -> Result<PlantReplay> {
         let fmu = open(path)?;
-        Ok(PlantFmu {
+        Ok(PlantReplay {
             u: vector(&fmu, "u", fig.model.nu())?,
             x: vector(&fmu, "x", fig.model.nx())?,
             fmu,

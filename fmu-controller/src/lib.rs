@@ -1,5 +1,5 @@
 //! The controller FMU binary: the 34 FMI 2.0 co-simulation functions over
-//! [`controller_model::ObserverController`] (the rlib is linked by the in-process tests).
+//! [`controller_model::ControllerFmu`] (the rlib is linked by the in-process tests).
 #![forbid(unsafe_code)] // only fmi2 may be unsafe (ARCHITECTURE.md)
 
-fmi2_export::export_fmi2!(controller_model::ObserverController);
+fmi2_export::export_fmi2!(controller_model::ControllerFmu);

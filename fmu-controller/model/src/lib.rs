@@ -5,7 +5,7 @@
 //!   with its published gains when the host gives no resource location), cross-checked.
 //! - [`table`]: [`variable_table`] (formerly `describe`), the one function that builds the variable table, for the FMU at
 //!   fmi2Instantiate and for `tsfmu export`; [`guid`] from the table and the data bytes.
-//! - [`model`]: [`ObserverController`], the `fmi2_export::Model`.
+//! - [`model`]: [`ControllerFmu`], the `fmi2_export::Model`.
 //!
 //! Variables: inputs `y[j]`; outputs `u[k]` (direct feedthrough from y through z), `x_hat[i]`,
 //! `e_y[j]`; tunable `G1`, `G2`, `K1..Ks`, `alpha`, `P21`, `injection`; fixed `x_hat0`, `dt`, `eps`.
@@ -24,7 +24,7 @@ pub use data::{
 };
 /// The 34 FMI 2.0 functions the FMU binaries export (for checks of a built binary).
 pub use fmi2_export::FUNCTION_NAMES;
-pub use model::ObserverController;
+pub use model::ControllerFmu;
 pub use table::{describe, guid, injection_codes, variable_table, Layout, MODEL_IDENTIFIER};
 
 /// What modelDescription.xml is rendered from (one type for every kind).

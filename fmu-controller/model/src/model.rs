@@ -9,7 +9,7 @@ use std::path::Path;
 use ts_model::runtime::{self, Injection, StepError, Validity};
 
 /// One controller FMU instance.
-pub struct ObserverController {
+pub struct ControllerFmu {
     vars: Vec<ScalarVariable>,
     guid: String,
     l: Layout,
@@ -32,9 +32,9 @@ pub struct ObserverController {
     validity: Validity,
 }
 
-impl ObserverController {
+impl ControllerFmu {
     /// An instance for validated model data (what instantiate does after reading resources).
-    pub fn new(data: &ControllerData) -> Result<ObserverController, DataError> {
+    pub fn new(data: &ControllerData) -> Result<ControllerFmu, DataError> {
         let model = &data.model;
         let (info, vars) = describe(model, data.gains())?;
         let guid = guid(&info, &vars, &data.model_toml, &data.design_json).map_err(|e| {
@@ -54,7 +54,7 @@ impl ObserverController {
         let c = (0..l.ny)
             .flat_map(|j| (0..l.nx).map(move |i| model.c[(j, i)]))
             .collect();
-        Ok(ObserverController {
+        Ok(ControllerFmu {
             vars,
             guid,
             l,
@@ -132,10 +132,10 @@ impl ObserverController {
     }
 }
 
-impl Model for ObserverController {
+impl Model for ControllerFmu {
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         let data = ControllerData::load(resources)?;
-        Ok(ObserverController::new(&data)?)
+        Ok(ControllerFmu::new(&data)?)
     }
 
     fn variables(&self) -> &[ScalarVariable] {

@@ -4,7 +4,7 @@
 //! - [`data`]: resources/model.toml, or the embedded paper example without resources.
 //! - [`table`]: [`variable_table`] (formerly `describe`), the one function that builds the variable table (FMU and
 //!   `tsfmu export`), and [`guid`].
-//! - [`model`]: [`Plant`], the `fmi2_export::Model`.
+//! - [`model`]: [`PlantFmu`], the `fmi2_export::Model`.
 //!
 //! Variables: input `u[k]`; outputs `y[j]`, `x[i]` (no direct feedthrough); fixed `x0[i]`,
 //! `dt`; the plant's named parameters (tunable).
@@ -18,7 +18,7 @@ pub mod model;
 pub mod table;
 
 pub use data::{DataError, PlantData, MODEL_FILE};
-pub use model::Plant;
+pub use model::PlantFmu;
 pub use table::{describe, guid, variable_table, Layout, MODEL_IDENTIFIER, RESERVED};
 
 /// What modelDescription.xml is rendered from (one type for every kind).

@@ -9,7 +9,7 @@ use std::path::Path;
 use ts_model::runtime::{self, Validity};
 
 /// One plant FMU instance.
-pub struct Plant {
+pub struct PlantFmu {
     vars: Vec<ScalarVariable>,
     guid: String,
     l: Layout,
@@ -25,8 +25,8 @@ pub struct Plant {
     validity: Validity,
 }
 
-impl Plant {
-    pub fn new(data: &PlantData) -> Result<Plant, DataError> {
+impl PlantFmu {
+    pub fn new(data: &PlantData) -> Result<PlantFmu, DataError> {
         let model = &data.model;
         let table = |message: String| DataError::Table {
             model: model.name.clone(),
@@ -35,7 +35,7 @@ impl Plant {
         let (info, vars, l) = describe(model)?;
         let guid = guid(&info, &vars, &data.model_toml).map_err(|e| table(e.to_string()))?;
         let plant = runtime::PlantIntegrator::new(model).map_err(|e| table(e.to_string()))?;
-        Ok(Plant {
+        Ok(PlantFmu {
             vars,
             guid,
             l,
@@ -66,10 +66,10 @@ impl Plant {
     }
 }
 
-impl Model for Plant {
+impl Model for PlantFmu {
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         let data = PlantData::load(resources)?;
-        Ok(Plant::new(&data)?)
+        Ok(PlantFmu::new(&data)?)
     }
 
     fn variables(&self) -> &[ScalarVariable] {

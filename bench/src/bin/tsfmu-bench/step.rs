@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use ts_model::runtime::observer::{DEFAULT_DT, DEFAULT_EPS};
 use ts_model::runtime::{Injection, PlantIntegrator};
-use tsfmu_bench::fmu_replay::{ControllerFmu, PlantFmu};
+use tsfmu_bench::fmu_replay::{ControllerReplay, PlantReplay};
 use tsfmu_bench::replay::{self, Fig1};
 use tsfmu_bench::timing::{adaptive_secs, summaries_json, summary, Summary};
 
@@ -43,11 +43,11 @@ pub fn run(ctx: &Ctx, a: &Args) -> Result<Section> {
     let ys: Vec<String> = fig.ys.iter().map(|y| format!("{y:?}")).collect();
     std::fs::write(&y_file, ys.join("\n"))?;
     let mut fmu = match &a.fmus {
-        Some(d) => Some(ControllerFmu::open(&d.join("controller.fmu"), &fig)?),
+        Some(d) => Some(ControllerReplay::open(&d.join("controller.fmu"), &fig)?),
         None => None,
     };
     let mut plant_fmu = match &a.fmus {
-        Some(d) => Some(PlantFmu::open(&d.join("plant.fmu"), &fig)?),
+        Some(d) => Some(PlantReplay::open(&d.join("plant.fmu"), &fig)?),
         None => None,
     };
     if let Some(f) = fmu.as_mut() {
@@ -170,7 +170,7 @@ fn step_fmpy(
 
 /// The FMU replay must compute what the runtime does, step for step (it is the same code
 /// behind the FMI layer), or its timing would compare different work.
-fn same_as_runtime(fig: &Fig1, f: &mut ControllerFmu) -> Result<()> {
+fn same_as_runtime(fig: &Fig1, f: &mut ControllerReplay) -> Result<()> {
     for inj in Injection::SUBSTEPPED {
         let mut want = Vec::new();
         let mut oc = fig.runtime(inj, DEFAULT_DT, DEFAULT_EPS);

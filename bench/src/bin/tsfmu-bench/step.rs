@@ -258,10 +258,11 @@ fn report(s: &Samples, rounds: usize) -> Section {
     }
     md += &format!(
         "\nThe Rust controller FMU stepped by fmpy (implicit): {} ns per step, {} x the same FMU \
-         stepped through the fmi crate.\n\nPlant (59), RK4 with dt = 1e-4: runtime {} ns, FMU {} ns \
-         per step (FMU / runtime {}).\n",
+         stepped through the fmi crate.\n\nPlant (59), RK4 with its default dt = {:e}: runtime {} ns, FMU {} \
+         ns per step (FMU / runtime {}).\n",
         cell("implicit/fmpy-rust", 1.0, 0),
         rcell("implicit/fmpy-rust:fmu"),
+        ts_model::runtime::plant::DEFAULT_DT,
         cell("plant/runtime", 1.0, 0),
         cell("plant/fmu", 1.0, 0),
         rcell("plant/fmu:runtime"),

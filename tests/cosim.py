@@ -66,9 +66,10 @@ class Slave:
 
 
 def outputs_independent_of_inputs(md):
-    """Every output listed in ModelStructure/Outputs with a `dependencies` attribute naming no input."""
+    """Every Real output listed in ModelStructure/Outputs with a `dependencies` attribute naming no
+    input (src/cosim/structure.rs real_outputs_independent: the master reads only Real outputs)."""
     listed = {u.variable.name: u for u in md.outputs}
-    outs = [v for v in md.modelVariables if v.causality == "output"]
+    outs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     return all(v.name in listed and listed[v.name].dependencies is not None
                and not any(d.causality == "input" for d in listed[v.name].dependencies) for v in outs)
 

@@ -83,11 +83,11 @@ class Slave:
         reals = [v for v in md.modelVariables if v.type == "Real"]
         self.inputs = [(v.name, v.valueReference) for v in reals if v.causality == "input"]
         self.outputs = [(v.name, v.valueReference) for v in reals if v.causality == "output"]
-        # src/cosim/structure.rs: every output listed with a `dependencies` naming no input.
+        # src/cosim/structure.rs: every Real output listed with a `dependencies` naming no input.
         listed = {u.variable.name: u.dependencies for u in md.outputs}
         self.outputs_independent_of_inputs = all(
             listed.get(v.name) is not None and not any(d.causality == "input" for d in listed[v.name])
-            for v in md.modelVariables if v.causality == "output")
+            for v in reals if v.causality == "output")
         Slave._count += 1
         name = f"sweep-{role}-{os.getpid()}-{Slave._count}"
         self.name = name
